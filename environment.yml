@@ -1,6 +1,7 @@
 # Conda environment with the same pinned packages as requirements.lock (the venv route used by
 # `make setup`). tests/test_project.py checks that both lists agree. Names differ where conda-forge
-# names a package differently: pin → pinocchio, duckdb → python-duckdb; OpenSim comes from the
+# names a package differently: pin → pinocchio, duckdb → python-duckdb, opencv-python-headless →
+# opencv; mlcroissant and playwright come from PyPI (pip section); OpenSim comes from the
 # opensim-org channel.
 name: motiondb
 channels:
@@ -11,10 +12,13 @@ dependencies:
   - pip
   - av=18.1.1
   - ezc3d=1.7.2
+  - frictionless=5.21.0
   - jinja2=3.1.6
   - jsonschema=4.26.0
   - nlopt=2.11.0
+  - numba=0.68.1
   - numpy=2.4.6
+  - opencv=5.0.0.93
   - opensim=4.6
   - pandas=3.1.2
   - pillow=13.0.0
@@ -27,4 +31,6 @@ dependencies:
   - scipy=1.17.1
   - snakemake=9.27.1
   - pip:
+      - mlcroissant==1.1.1
+      - playwright==1.65.2
       - -e .

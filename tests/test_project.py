@@ -13,7 +13,7 @@ import yaml
 from motiondb.cli import build_parser
 from motiondb.paths import PROJECT_ROOT
 
-CONDA_NAMES = {"pin": "pinocchio", "duckdb": "python-duckdb"}
+CONDA_NAMES = {"pin": "pinocchio", "duckdb": "python-duckdb", "opencv-python-headless": "opencv"}
 
 
 def _normalise(name: str) -> str:
@@ -40,6 +40,11 @@ def test_environment_yml_matches_lock_file() -> None:
         if isinstance(dep, str) and "=" in dep:
             name, version = dep.split("=", 1)
             conda[_normalise(name)] = version
+        elif isinstance(dep, dict):  # the pip section: name==version
+            for line in dep["pip"]:
+                if "==" in line:
+                    name, version = line.split("==")
+                    conda[_normalise(name)] = version
     expected = {_normalise(CONDA_NAMES.get(n, n)): locked[n] for n in direct}
     conda.pop("python")
     assert conda == expected

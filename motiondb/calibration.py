@@ -624,7 +624,7 @@ def _fit_frames(
         else:
             q, _ = solver.solve_lm(starts[k], observed[k], visible, iterations=100)
         poses[k] = q
-        distance = np.linalg.norm(solver.markers.positions(q) - observed[k], axis=1)
+        distance = np.linalg.norm(solver.chain.positions(q) - observed[k], axis=1)
         errors[k, visible] = distance[visible]
     return poses, errors
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import nlopt
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
+from motiondb.chain import Chain, lm_solve
 from motiondb.errors import MotionDBError
 from motiondb.kinematics import Kinematics
 
@@ -64,64 +64,6 @@ class FrameFit:
         return np.isfinite(self.q[:, 0])
 
 
-class _Markers:
-    """Vectorised marker positions and Jacobians from one pinocchio pass."""
-
-    def __init__(self, kin: Kinematics) -> None:
-        model = kin.model
-        self.model = model
-        self.data = model.createData()
-        parents = [model.frames[f].parentJoint for f in kin.marker_frames]
-        self.joints = sorted(set(parents))
-        slot = {j: i for i, j in enumerate(self.joints)}
-        self.slot = np.array([slot[j] for j in parents])
-        self.local = np.array([model.frames[f].placement.translation for f in kin.marker_frames])
-        support = np.zeros((len(parents), model.nv), dtype=bool)
-        for m, joint in enumerate(parents):
-            for j in model.supports[joint]:
-                if j > 0:
-                    support[m, model.joints[j].idx_v] = True
-        self.support = support
-        self._support_cache: dict[bytes, np.ndarray] = {}
-
-    def positions(self, q: np.ndarray) -> np.ndarray:
-        """World marker positions (m, 3) at q."""
-        pin.forwardKinematics(self.model, self.data, q)
-        return self._gather()
-
-    def _gather(self) -> np.ndarray:
-        frames = np.array([self.data.oMi[j].homogeneous for j in self.joints])
-        rotation, translation = frames[self.slot, :3, :3], frames[self.slot, :3, 3]
-        return np.einsum("mij,mj->mi", rotation, self.local) + translation
-
-    def positions_and_jacobian(
-        self, q: np.ndarray, columns: np.ndarray, rows: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (r, 3) of the markers ``rows`` and their Jacobian (r, 3, len(columns)).
-
-        Column k of data.J is DoF k's world twist (v at the origin, ω); a point p moves with
-        v + ω × p = v − [p]× ω when p lies on a body that DoF k supports.
-        """
-        pin.computeJointJacobians(self.model, self.data, q)
-        points = self._gather()[rows]
-        twist = np.asarray(self.data.J)[:, columns]
-        skew = np.zeros((len(rows), 3, 3))
-        skew[:, 0, 1], skew[:, 0, 2] = -points[:, 2], points[:, 1]
-        skew[:, 1, 0], skew[:, 1, 2] = points[:, 2], -points[:, 0]
-        skew[:, 2, 0], skew[:, 2, 1] = -points[:, 1], points[:, 0]
-        jac = twist[None, :3] - skew @ twist[3:]
-        support = self._support(columns)
-        jac *= (support if len(rows) == len(support) else support[rows])[:, None, :]
-        return points, jac
-
-    def _support(self, columns: np.ndarray) -> np.ndarray:
-        """0/1 matrix (markers, columns): which coordinates move which markers (cached)."""
-        key = columns.tobytes()
-        if key not in self._support_cache:
-            self._support_cache[key] = self.support[:, columns].astype(float)
-        return self._support_cache[key]
-
-
 def active_coordinates(kin: Kinematics, joint_set: Sequence[str]) -> np.ndarray:
     """Indices in q of the root coordinates and the named joints."""
     index = {n: i for i, n in enumerate(kin.coordinate_names)}
@@ -152,11 +94,13 @@ class Solver:
             raise MotionDBError(
                 f"unknown IK solver {self.options.solver!r}; known: {', '.join(SOLVERS)}"
             )
-        self.markers = _Markers(kin)
+        self.chain = Chain.from_kinematics(kin)
+        self._chain_arrays = self.chain.arrays()
         self.active = active_coordinates(kin, kin.body.joint_set(self.options.joint_set))
         self.lower = kin.lower[self.active]
         self.upper = kin.upper[self.active]
         self.weights = np.array([self.options.weights.get(n, 1.0) for n in kin.marker_names])
+        self._sqrt_weights = np.sqrt(self.weights)
         names = [kin.coordinate_names[i] for i in self.active]
         self.trunk = np.array(
             [i for i, n in enumerate(names) if i < 6 or n.startswith(_TRUNK_PREFIXES)]
@@ -170,12 +114,16 @@ class Solver:
         self.pelvis_markers = np.array(pelvis, dtype=int)
         neutral = kin.neutral()
         neutral[:6] = 0.0
-        self.pelvis_local = self.markers.positions(neutral)[self.pelvis_markers]
+        self.pelvis_local = self.chain.positions(neutral)[self.pelvis_markers]
+        self._marker_columns = {
+            "all": self.chain.marker_columns(self.active),
+            "trunk": self.chain.marker_columns(self.active[self.trunk]),
+        }
 
     # --- one frame ---------------------------------------------------------------------------
 
     def _cost(self, q: np.ndarray, observed: np.ndarray, visible: np.ndarray) -> float:
-        residual = observed[visible] - self.markers.positions(q)[visible]
+        residual = observed[visible] - self.chain.positions(q)[visible]
         return float(self.weights[visible] @ np.einsum("ij,ij->i", residual, residual))
 
     def initial_pose(self, observed: np.ndarray, visible: np.ndarray) -> np.ndarray | None:
@@ -197,70 +145,31 @@ class Solver:
         q0: np.ndarray,
         observed: np.ndarray,
         visible: np.ndarray,
-        subset: np.ndarray | None = None,
+        trunk_only: bool = False,
         iterations: int | None = None,
     ) -> tuple[np.ndarray, int]:
-        """Bounded Levenberg–Marquardt from q0 on the active (or ``subset`` of) coordinates.
+        """Bounded Levenberg–Marquardt from q0 on the active coordinates (or only the root
+        and trunk ones), in the compiled kernel :func:`motiondb.chain.lm_solve`.
 
-        One pinocchio pass per iteration: the pass that evaluates a step also linearises for
+        One linearisation per iteration: the pass that evaluates a step also linearises for
         the next; a step that raises the cost is undone and the damping increased. Variables
         at a bound whose gradient points outward are held there for the step.
         """
-        columns = self.active if subset is None else self.active[subset]
-        lower = self.lower if subset is None else self.lower[subset]
-        upper = self.upper if subset is None else self.upper[subset]
+        if trunk_only:
+            columns, chains = self.active[self.trunk], self._marker_columns["trunk"]
+            lower, upper = self.lower[self.trunk], self.upper[self.trunk]
+        else:
+            columns, chains = self.active, self._marker_columns["all"]
+            lower, upper = self.lower, self.upper
         rows = np.flatnonzero(visible)
-        sqrt_w = np.repeat(np.sqrt(self.weights[rows]), 3)
-        weighted = bool((sqrt_w != 1.0).any())
-        target = observed[rows].reshape(-1) * sqrt_w
         prior = np.where(columns >= 6, self.options.regularisation, 0.0)
-        prior_matrix = np.diag(prior)
-        q = q0.copy()
-        q[columns] = np.clip(q[columns], lower, upper)
-        best_q, best_cost, best = q, np.inf, None
-        damping = 1e-3
-        done = 0
-        for _ in range(iterations or self.options.max_iterations):
-            done += 1
-            points, jac = self.markers.positions_and_jacobian(q, columns, rows)
-            residual = target - (points.reshape(-1) * sqrt_w if weighted else points.reshape(-1))
-            x = q[columns]
-            cost = float(residual @ residual + prior @ (x * x))
-            if cost < best_cost:
-                converged = best_cost - cost < self.options.cost_tolerance * cost
-                best_q, best_cost, best = q, cost, (jac, residual, x)
-                damping = max(damping / 3.0, 1e-9)
-                if converged:
-                    break
-            else:
-                damping *= 10.0
-                if damping > 1e8:
-                    break
-            jac, residual, x = best
-            j = jac.reshape(-1, columns.size)
-            if weighted:
-                j = j * sqrt_w[:, None]
-            hessian = j.T @ j + prior_matrix
-            gradient = j.T @ residual - prior * x
-            blocked = ((x <= lower) & (gradient < 0)) | ((x >= upper) & (gradient > 0))
-            lm = hessian.copy()
-            lm.flat[:: columns.size + 1] *= 1.0 + damping  # Marquardt: damp the diagonal
-            free = ~blocked
-            system = lm if free.all() else lm[np.ix_(free, free)]
-            _, solution, info = lapack.dposv(system, gradient[free])  # Cholesky solve
-            if info != 0:  # not positive definite (too few markers for these coordinates)
-                solution = np.linalg.lstsq(system, gradient[free], rcond=None)[0]
-            step = np.zeros(columns.size)
-            step[free] = solution
-            q = best_q.copy()
-            q[columns] = np.clip(x + step, lower, upper)
-            predicted = gradient @ step - 0.5 * step @ hessian @ step
-            if (
-                np.abs(step).max() < self.options.step_tolerance
-                or predicted < self.options.cost_tolerance * best_cost
-            ):
-                return q, done  # the last step is too small to be worth checking
-        return best_q, done
+        q, done = lm_solve(
+            self._chain_arrays, np.asarray(q0, dtype=float), columns, chains, rows,
+            np.ascontiguousarray(observed[rows]), self._sqrt_weights[rows], prior, lower, upper,
+            iterations or self.options.max_iterations, self.options.step_tolerance,
+            self.options.cost_tolerance,
+        )
+        return q, int(done)
 
     def solve_subplex(
         self, q0: np.ndarray, observed: np.ndarray, visible: np.ndarray
@@ -299,7 +208,7 @@ class Solver:
             start = self.initial_pose(observed, visible)
             if start is None:
                 return None, 0
-            start, _ = self.solve_lm(start, observed, visible, subset=self.trunk, iterations=50)
+            start, _ = self.solve_lm(start, observed, visible, trunk_only=True, iterations=50)
             q, n = self.solve_lm(start, observed, visible, iterations=100)
             if self.options.solver == "lm":
                 return q, n
@@ -334,7 +243,7 @@ class Solver:
             if q is None:
                 continue
             q_out[k] = q
-            distance = np.linalg.norm(markers[k] - self.markers.positions(q), axis=1)
+            distance = np.linalg.norm(markers[k] - self.chain.positions(q), axis=1)
             errors[k, visible] = distance[visible]
             previous, last_fit = q, k
         finite = np.isfinite(errors)

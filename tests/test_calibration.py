@@ -83,7 +83,7 @@ def _held_out_error(
     for q0, frame in zip(start, observed, strict=True):
         visible = np.isfinite(frame).all(axis=1)
         q, _ = solver.solve_lm(q0, frame, visible, iterations=100)
-        errors.append(np.linalg.norm(solver.markers.positions(q) - frame, axis=1).mean())
+        errors.append(np.linalg.norm(solver.chain.positions(q) - frame, axis=1).mean())
     return float(np.mean(errors))
 
 

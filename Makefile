@@ -7,10 +7,12 @@ STAMP := $(VENV)/.installed
 
 setup: $(STAMP)
 
-$(STAMP): requirements.lock pyproject.toml
+$(STAMP): requirements.lock pyproject.toml site/package-lock.json
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.lock
 	$(PY) -m pip install --quiet --no-deps -e .
+	command -v chromium >/dev/null || apt-get install -y chromium  # browser tests of the site
+	npm ci --prefix site  # three.js, vendored into the website by the site rule
 	touch $(STAMP)
 
 run: setup

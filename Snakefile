@@ -15,7 +15,11 @@ include: "rules/model.smk"
 include: "rules/sample.smk"
 include: "rules/ingest.smk"
 include: "rules/reconstruct.smk"
+include: "rules/analysis.smk"
 include: "rules/tables.smk"
+include: "rules/index.smk"
+include: "rules/site.smk"
+include: "rules/release.smk"
 
 
 rule all:

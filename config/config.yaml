@@ -14,9 +14,17 @@ model:
 # Jacobians, the default) or subplex (NLopt LN_SBPLX, the seed paper's method; slow); the joint
 # set fitted (config/model/mmm.yaml joint_sets); per-marker weights (default 1); calibrate:
 # fit each subject's segment scale factors and marker offsets to its markers first (beyond the
-# seed paper, which scales by body height only; results in the subject_calibration table).
+# seed paper, which scales by body height only; results in the subject_calibration table);
+# object_max_gap_s: object pose gaps up to this long are interpolated (status column).
 ik:
   solver: lm
   calibrate: false
+  object_max_gap_s: 0.1
   joint_set: markers
   marker_weights: {}
+# Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
+# part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
+# YYYY-MM-DD (empty: the latest motion date). Version, name and license come from dataset.yaml.
+release:
+  part_max_mb: 2000
+  date: ""

@@ -99,6 +99,8 @@ class Solver:
         self.active = active_coordinates(kin, kin.body.joint_set(self.options.joint_set))
         self.lower = kin.lower[self.active]
         self.upper = kin.upper[self.active]
+        # the root's angles are unbounded: warm starts keep them continuous over full turns
+        self.lower[3:6], self.upper[3:6] = -np.inf, np.inf
         self.weights = np.array([self.options.weights.get(n, 1.0) for n in kin.marker_names])
         self._sqrt_weights = np.sqrt(self.weights)
         names = [kin.coordinate_names[i] for i in self.active]
@@ -185,13 +187,14 @@ class Solver:
             q[columns] = x
             return self._cost(q, observed, visible)
 
+        start = np.clip(q0[columns], self.lower, self.upper)
         opt = nlopt.opt(nlopt.LN_SBPLX, columns.size)
-        opt.set_lower_bounds(self.lower)
-        opt.set_upper_bounds(self.upper)
+        # finite bounds (Subplex sizes its first steps from them): a turn either way at the root
+        opt.set_lower_bounds(np.where(np.isfinite(self.lower), self.lower, start - np.pi))
+        opt.set_upper_bounds(np.where(np.isfinite(self.upper), self.upper, start + np.pi))
         opt.set_min_objective(objective)
         opt.set_xtol_abs(self.options.subplex_xtol)
         opt.set_maxeval(self.options.subplex_max_evaluations)
-        start = np.clip(q0[columns], self.lower, self.upper)
         try:
             best = opt.optimize(start)
         except nlopt.RoundoffLimited:

@@ -17,10 +17,13 @@ import numpy as np
 import pyarrow as pa
 
 from motiondb import c3d, tables, video
-from motiondb.dataset import MotionSpec, load_motion
+from motiondb.dataset import MotionSpec, ObjectModel, load_motion
 from motiondb.errors import InputError
+from motiondb.objects import layout_warning
 
 _IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")
+_FORCE_CHANNEL = re.compile(r"^(?P<sensor>.+)\.F(?P<axis>[xyzXYZ])$")
+_FORCE_UNITS = {"N": 1.0, "kN": 1000.0, "mN": 1e-3}
 
 
 @dataclass(frozen=True)
@@ -58,7 +61,9 @@ class MotionIngest:
         }
 
 
-PER_MOTION_TABLES = ("markers", "analog", "force_plates", "imu", "events")
+PER_MOTION_TABLES = (
+    "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
+)
 
 
 def _failed(
@@ -75,15 +80,20 @@ def _norm_prefix(prefix: str) -> str:
 def assign_markers(
     recording: c3d.C3DRecording,
     spec: MotionSpec,
-    object_markers: Mapping[str, tuple[str, ...]],
+    object_models: Mapping[str, ObjectModel],
     marker_sets: Mapping[str, tuple[str, ...]],
 ) -> tuple[list[str | None], list[dict], list[str]]:
-    """Entity (subject or object id) of every marker column, per-entity facts and warnings."""
+    """Entity (subject or object id) of every marker column, per-entity facts and warnings
+    (including near-symmetric object marker layouts, whose poses are ambiguous)."""
     owner: list[str | None] = [None] * len(recording.labels)
     facts: list[dict] = []
     warnings: list[str] = []
     for obj in spec.objects:
-        names = set(object_markers[obj.id])
+        model = object_models[obj.id]
+        names = {m.name for m in model.markers}
+        symmetric = layout_warning(obj.id, np.array([m.position_m for m in model.markers]))
+        if symmetric:
+            warnings.append(symmetric)
         found = [
             i
             for i, (p, label) in enumerate(zip(recording.prefixes, recording.labels, strict=True))
@@ -223,6 +233,88 @@ def imu_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
     return tables.to_arrow("imu", columns)
 
 
+def force_sensor_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """External 3-axis force sensors (e.g. a hand-held push sensor) from analog channels
+    labelled ``<sensor>.Fx/Fy/Fz`` in N (other force units are converted)."""
+    sensors: dict[str, dict[str, np.ndarray]] = {}
+    for i, (label, unit) in enumerate(zip(recording.analog.labels, recording.analog.units,
+                                          strict=True)):
+        match = _FORCE_CHANNEL.match(label)
+        if match:
+            scale = _FORCE_UNITS.get(unit.strip(), 1.0)
+            sensors.setdefault(match["sensor"], {})[match["axis"].lower()] = (
+                recording.analog.data[:, i] * scale
+            )
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["force_sensors"].schema}
+    n = recording.analog.n_samples
+    for sensor, channels in sorted(sensors.items()):
+        columns["motion_id"] += [motion_id] * n
+        columns["sensor"] += [sensor] * n
+        columns["sample"] += list(range(n))
+        columns["time_s"] += recording.analog_times.tolist()
+        for a in "xyz":
+            values = channels.get(a)
+            columns[f"f{a}_n"] += values.tolist() if values is not None else [float("nan")] * n
+    return tables.to_arrow("force_sensors", columns)
+
+
+def resample_to_frames(
+    values: np.ndarray, analog_times: np.ndarray, frame_times: np.ndarray, per_frame: int
+) -> np.ndarray:
+    """Analog samples (n, ...) averaged over one frame period (``per_frame`` samples) centred
+    on each sample (a boxcar low-pass against aliasing; one-sided at the ends), then linearly
+    interpolated at the frame times; NaN where a window holds a NaN or a frame lies outside
+    the analog data."""
+    values = np.asarray(values, dtype=float).reshape(len(values), -1)
+    out = np.full((len(frame_times), values.shape[1]), np.nan)
+    if len(analog_times) == 0:
+        return out
+    width = max(1, min(per_frame, len(values)))
+    # one frame period centred on the sample: an odd window, half weights at its ends if even
+    kernel = np.ones(width + 1 - width % 2)
+    if width % 2 == 0:
+        kernel[[0, -1]] = 0.5
+    count = np.convolve(np.ones(len(values)), kernel, mode="same")  # shorter at the ends
+    smooth = np.stack(
+        [np.convolve(column, kernel, mode="same") / count for column in values.T], axis=1
+    )
+    inside = (frame_times >= analog_times[0]) & (frame_times <= analog_times[-1])
+    for c in range(values.shape[1]):
+        out[inside, c] = np.interp(frame_times[inside], analog_times, smooth[:, c])
+    return out
+
+
+def sensor_frames_table(motion_id: str, produced: dict[str, pa.Table],
+                        recording: c3d.C3DRecording) -> pa.Table:
+    """Force plate, force sensor and IMU streams resampled onto the capture's frame times."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["sensor_frames"].schema}
+    frame_times = recording.times
+    per_frame = round(recording.analog.rate_hz / recording.rate_hz) if recording.rate_hz else 1
+    sources = (("force_plates", "plate", "plate", "force_plate"),
+               ("force_sensors", "sensor", "", "force_sensor"), ("imu", "sensor", "", "imu"))
+    for table_name, key, label, kind in sources:
+        table = produced[table_name]
+        if table.num_rows == 0:
+            continue
+        quantities = [f.name for f in tables.TABLES[table_name].schema
+                      if f.name not in ("motion_id", key, "sample", "time_s")]
+        frame = table.to_pandas()
+        for source, rows in frame.groupby(key, sort=True):
+            rows = rows.sort_values("sample")
+            resampled = resample_to_frames(rows[quantities].to_numpy(), rows.time_s.to_numpy(),
+                                           frame_times, per_frame)
+            name = f"{label}{source}"
+            for q, quantity in enumerate(quantities):
+                columns["motion_id"] += [motion_id] * len(frame_times)
+                columns["kind"] += [kind] * len(frame_times)
+                columns["source"] += [name] * len(frame_times)
+                columns["quantity"] += [quantity] * len(frame_times)
+                columns["frame"] += list(range(len(frame_times)))
+                columns["time_s"] += frame_times.tolist()
+                columns["value"] += resampled[:, q].tolist()
+    return tables.to_arrow("sensor_frames", columns)
+
+
 def events_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
     """Events of the C3D file."""
     events = sorted(recording.events, key=lambda e: (e.time_s, e.context, e.label))
@@ -268,11 +360,11 @@ def ingest_motion(
     *,
     resolve_tag: Callable[[str], str] | None,
     marker_sets: Mapping[str, tuple[str, ...]],
-    object_markers: Callable[[str], tuple[str, ...]],
+    object_model: Callable[[str], ObjectModel],
 ) -> MotionIngest:
     """Validate and read one motion of the raw dataset at ``root``.
 
-    ``object_markers(object_id)`` gives an object model's marker names.
+    ``object_model(object_id)`` gives an object's model (marker names and positions).
     """
     try:
         spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
@@ -281,7 +373,7 @@ def ingest_motion(
     try:
         recording = c3d.read_c3d(spec.c3d.source)
         owner, entities, warnings = assign_markers(
-            recording, spec, {o.id: object_markers(o.id) for o in spec.objects}, marker_sets
+            recording, spec, {o.id: object_model(o.id) for o in spec.objects}, marker_sets
         )
         videos, video_warnings = _videos(spec, recording.duration_s)
     except InputError as exc:
@@ -290,9 +382,11 @@ def ingest_motion(
         "markers": markers_table(motion_id, recording, owner),
         "analog": analog_table(motion_id, recording),
         "force_plates": force_plate_table(motion_id, recording),
+        "force_sensors": force_sensor_table(motion_id, recording),
         "imu": imu_table(motion_id, recording),
         "events": events_table(motion_id, recording),
     }
+    produced["sensor_frames"] = sensor_frames_table(motion_id, produced, recording)
     return MotionIngest(
         motion_id,
         "ok",

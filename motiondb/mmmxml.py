@@ -13,7 +13,11 @@ Formats (the structure of the real files MMMTools writes):
   ``<Sensors>``: ``ModelPose`` (``RootPosition`` mm, ``RootRotation`` rad), one or more
   ``Kinematic`` (``<Configuration>`` of ``<Joint name>``, ``JointPosition`` rad) and
   ``MoCapMarker`` (``<MarkerPosition name>`` mm; a marker missing in a frame has no element).
-  Every ``<Measurement timestep>`` carries its time in seconds.
+  Every ``<Measurement timestep>`` carries its time in seconds. MotionDB adds its own sensor
+  types in the same pattern (:class:`SensorStream`, ``<Sensor type name>``): ``ForcePlate``
+  (``Force`` N, ``Torque`` N·m, ``CoP`` mm), ``Force`` (a hand-held force sensor: ``Force`` N)
+  and ``IMU`` (``Acceleration`` m/s², ``AngularVelocity`` rad/s), three values per element; a
+  value missing in a frame (NaN) has no element. Readers that do not know them skip them.
 * legacy — ``<MMM>`` with ``<Motion name>`` holding ``<Model><File>``, ``ModelProcessorConfig``,
   ``JointOrder`` and ``MotionFrames``: per ``MotionFrame`` a ``Timestep`` (s), optional
   ``AngularMomentum`` and ``CoM``, ``RootPosition`` (mm), ``RootRotation``, ``JointPosition``,
@@ -27,7 +31,8 @@ deterministic (same motions → same bytes). What the formats cannot hold is not
 
 * a marker with any NaN coordinate is missing in that frame (read back as all NaN), and a
   marker missing in every frame disappears;
-* legacy files carry no markers, MMM 2.0 files no CoM, angular momentum or joint velocities
+* legacy files carry no markers and no sensor streams (writing a motion with sensor streams
+  as legacy is an error), MMM 2.0 files no CoM, angular momentum or joint velocities
   and accelerations: those arrays are left out when writing the other format;
 * a ``ModelPose`` or ``MoCapMarker`` sensor without measurements (e.g. the empty
   ``MoCapMarker`` of the real files' ``kitchen_sideboard``) is not written;
@@ -59,6 +64,58 @@ _XML_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
 _XML_INVALID = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 Version = Literal["2.0", "legacy"]
+
+
+SENSOR_ELEMENTS: dict[str, tuple[str, ...]] = {
+    "ForcePlate": ("Force", "Torque", "CoP"),
+    "Force": ("Force",),
+    "IMU": ("Acceleration", "AngularVelocity"),
+}
+"""MotionDB's MMM sensor types and their measurement elements (3 values each)."""
+_MM_ELEMENTS = frozenset({"CoP"})
+
+
+@dataclass(frozen=True)
+class SensorStream:
+    """A force plate, force sensor or IMU stream of a motion, SI units.
+
+    ``kind`` is a key of :data:`SENSOR_ELEMENTS`; ``values`` maps some of its elements to
+    (len(times_s), 3) arrays (NaN where missing): ``Force`` N, ``Torque`` N·m, ``CoP`` m,
+    ``Acceleration`` m/s², ``AngularVelocity`` rad/s.
+    """
+
+    kind: str
+    name: str
+    times_s: np.ndarray
+    values: Mapping[str, np.ndarray]
+
+    @classmethod
+    def create(
+        cls, kind: str, name: str, times_s: object, values: Mapping[str, object]
+    ) -> SensorStream:
+        """A checked stream (arrays copied to float64); InputError naming the problem."""
+        stream = cls(
+            kind, name, np.array(times_s, dtype=float),
+            {k: np.array(v, dtype=float) for k, v in values.items()},
+        )
+        try:
+            _check_stream(stream, "sensor_streams")
+        except _Invalid as exc:
+            raise InputError(None, exc.problem, field=exc.field) from None
+        return stream
+
+
+def _check_stream(stream: SensorStream, where: str) -> None:
+    if stream.kind not in SENSOR_ELEMENTS:
+        raise _Invalid(f"{where}.kind", f"{stream.kind!r}, expected one of "
+                                        f"{', '.join(SENSOR_ELEMENTS)}")
+    _check_text(f"{where}.name", stream.name)
+    _check_shape(f"{where}.times_s", stream.times_s, (None,))
+    for key, value in stream.values.items():
+        if key not in SENSOR_ELEMENTS[stream.kind]:
+            raise _Invalid(f"{where}.values", f"{key!r} is not an element of a {stream.kind} "
+                                              f"sensor ({', '.join(SENSOR_ELEMENTS[stream.kind])})")
+        _check_shape(f"{where}.values[{key!r}]", value, (stream.times_s.shape[0], 3))
 
 
 def _empty(*shape: int) -> np.ndarray:
@@ -113,6 +170,7 @@ class MMMMotion:
     angular_momentum: np.ndarray = field(default_factory=lambda: _empty(0, 3), repr=False)
     joint_velocities_rad_s: np.ndarray = field(default_factory=lambda: _empty(0, 0), repr=False)
     joint_accelerations_rad_s2: np.ndarray = field(default_factory=lambda: _empty(0, 0), repr=False)
+    sensor_streams: tuple[SensorStream, ...] = ()
 
     @classmethod
     def create(
@@ -141,6 +199,7 @@ class MMMMotion:
         synchronized: bool | None = True,
         processor_type: str = "Winter",
         kinematic_sensors: Iterable[int] = (),
+        sensor_streams: Iterable[SensorStream] = (),
     ) -> MMMMotion:
         """A checked motion from explicit arrays (copied to float64), SI units.
 
@@ -214,6 +273,7 @@ class MMMMotion:
                 joint_accelerations_rad_s2=_optional(
                     "joint_accelerations_rad_s2", joint_accelerations_rad_s2, (0, len(joints))
                 ),
+                sensor_streams=tuple(sensor_streams),
             )
             _check_motion(motion)
         except _Invalid as exc:
@@ -420,6 +480,7 @@ def _motion_v2(element: ET.Element, path: Path) -> MMMMotion:
     pose = (np.empty(0), np.empty((0, 3)), np.empty((0, 3)))
     kinematic: list[tuple[np.ndarray, list[str], np.ndarray]] = []
     markers: tuple[np.ndarray, list[str], np.ndarray] = (np.empty(0), [], np.empty((0, 0, 3)))
+    streams: list[SensorStream] = []
     for sensor in element.iter("Sensor"):
         kind = sensor.get("type")
         if kind == "ModelPose":
@@ -428,6 +489,8 @@ def _motion_v2(element: ET.Element, path: Path) -> MMMMotion:
             kinematic.append(_kinematic_sensor(sensor, path))
         elif kind == "MoCapMarker":
             markers = _marker_sensor(sensor, path)
+        elif kind in SENSOR_ELEMENTS:
+            streams.append(_stream_sensor(sensor, kind, path))
     try:
         joint_times, joint_names, angles = _merge_kinematics(kinematic)
     except ValueError as exc:
@@ -453,7 +516,29 @@ def _motion_v2(element: ET.Element, path: Path) -> MMMMotion:
         kinematic_sensors=tuple(len(part[1]) for part in kinematic),
         joint_velocities_rad_s=np.empty((0, len(joint_names))),
         joint_accelerations_rad_s2=np.empty((0, len(joint_names))),
+        sensor_streams=tuple(streams),
     )
+
+
+def _stream_sensor(sensor: ET.Element, kind: str, path: Path) -> SensorStream:
+    """A ForcePlate / Force / IMU sensor: NaN rows where a measurement lacks an element."""
+    name = sensor.get("name", "")
+    where = f"Sensor[{kind} {name}]"
+    times, rows = [], []
+    for measurement in sensor.iter("Measurement"):
+        times.append(_timestep(measurement.get("timestep"), path, where))
+        row = {}
+        for element in measurement:
+            if element.tag in SENSOR_ELEMENTS[kind]:
+                row[element.tag] = _vector(element.text, path, f"{where}.{element.tag}", 3,
+                                           mm=element.tag in _MM_ELEMENTS)
+        rows.append(row)
+    present = [e for e in SENSOR_ELEMENTS[kind] if any(e in r for r in rows)]
+    values = {
+        e: np.array([r.get(e, np.full(3, np.nan)) for r in rows]).reshape(len(rows), 3)
+        for e in present
+    }
+    return SensorStream(kind, name, np.array(times, dtype=float), values)
 
 
 def _optional_rows(rows: list[np.ndarray | None], width: int) -> np.ndarray:
@@ -682,6 +767,11 @@ def _check_motion(m: MMMMotion) -> None:
     _check_shape("marker_times_s", m.marker_times_s, (None,))
     _check_shape("markers_m", m.markers_m, (m.marker_times_s.shape[0], len(m.marker_names), 3))
 
+    for i, stream in enumerate(m.sensor_streams):
+        if not isinstance(stream, SensorStream):
+            raise _Invalid(f"sensor_streams[{i}]", "expected a SensorStream")
+        _check_stream(stream, f"sensor_streams[{i}]")
+
     # legacy per-frame extras: absent (zero rows) or one row per root pose
     for key, width in (
         ("com_m", 3),
@@ -742,8 +832,11 @@ def _processor_lines(m: MMMMotion, indent: int) -> list[str]:
     ]
 
 
-def _sensor(kind: str, configuration: list[str], measurements: list[str]) -> list[str]:
-    lines = [f'\t\t\t<Sensor type="{kind}" version="{_SENSOR_VERSION}">']
+def _sensor(
+    kind: str, configuration: list[str], measurements: list[str], name: str | None = None
+) -> list[str]:
+    named = "" if name is None else f' name="{_attr(name)}"'
+    lines = [f'\t\t\t<Sensor type="{kind}"{named} version="{_SENSOR_VERSION}">']
     if configuration:
         lines += ["\t\t\t\t<Configuration>", *configuration, "\t\t\t\t</Configuration>"]
     else:
@@ -815,12 +908,26 @@ def _motion_lines_v2(m: MMMMotion) -> list[str]:
                 ],
             )
         sensors += _sensor("MoCapMarker", [], data)
+    for stream in m.sensor_streams:
+        data = []
+        for i, t in enumerate(stream.times_s):
+            children = []
+            for key in SENSOR_ELEMENTS[stream.kind]:
+                value = stream.values.get(key)
+                if value is not None and not np.isnan(value[i]).any():
+                    text = _row_mm(value[i]) if key in _MM_ELEMENTS else _row(value[i])
+                    children.append(_element(6, key, text))
+            data += _measurement(t, children)
+        sensors += _sensor(stream.kind, [], data, stream.name)
     lines += ["\t\t<Sensors>", *sensors, "\t\t</Sensors>"] if sensors else ["\t\t<Sensors/>"]
     lines.append("\t</Motion>")
     return lines
 
 
 def _motion_lines_legacy(m: MMMMotion) -> list[str]:
+    if m.sensor_streams:
+        raise _Invalid("sensor_streams", "the legacy format cannot hold sensor streams; "
+                                         "write MMM 2.0")
     n = _frames_legacy(m)
     lines = [
         f'\t<Motion name="{_attr(m.name)}">',

@@ -5,20 +5,20 @@ IK, every object as a 6-D pose from its markers; tables of poses, joint angles a
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import pyarrow as pa
 
 from motiondb import tables
 from motiondb.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.dataset import load_object, load_subject
-from motiondb.ik import FrameFit, IKOptions, Solver, rigid_fit
+from motiondb.ik import FrameFit, IKOptions, Solver
 from motiondb.kinematics import Kinematics, build
-from motiondb.mmmxml import MMMMotion
+from motiondb.mmmxml import MMMMotion, SensorStream
 from motiondb.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.objects import ObjectFit, fit_object
 
 RECONSTRUCTION_TABLES = (
     "root_poses",
@@ -40,17 +40,6 @@ class SubjectFit:
     seconds: float
     times: np.ndarray
     calibration: Calibration | None = None
-
-
-@dataclass(frozen=True)
-class ObjectFit:
-    """An object's pose per frame (NaN where fewer than 3 markers were visible)."""
-
-    object_id: str
-    position_m: np.ndarray
-    rpy_rad: np.ndarray
-    error_m: np.ndarray
-    markers_used: np.ndarray
 
 
 def marker_matrix(
@@ -97,25 +86,6 @@ def fit_subject(
     seconds = time.perf_counter() - start
     times = np.arange(len(markers)) / rate_hz
     return SubjectFit(subject_id, kin, fit, seconds, times, calibration)
-
-
-def fit_object(object_id: str, local: np.ndarray, markers: np.ndarray) -> ObjectFit:
-    """Rigid 6-D pose per frame from ≥ 3 visible markers (Kabsch); ``local`` (k, 3) m."""
-    n = len(markers)
-    position = np.full((n, 3), np.nan)
-    rpy = np.full((n, 3), np.nan)
-    error = np.full(n, np.nan)
-    used = np.isfinite(markers).all(axis=2).sum(axis=1).astype(np.int32)
-    for k in range(n):
-        visible = np.isfinite(markers[k]).all(axis=1)
-        if visible.sum() < 3:
-            continue
-        rotation, translation = rigid_fit(local[visible], markers[k, visible])
-        position[k] = translation
-        rpy[k] = pin.rpy.matrixToRpy(rotation)
-        moved = local[visible] @ rotation.T + translation
-        error[k] = np.linalg.norm(moved - markers[k, visible], axis=1).mean()
-    return ObjectFit(object_id, position, rpy, error, used)
 
 
 def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str, pa.Table]:
@@ -230,7 +200,9 @@ def object_table(motion_id: str, fits: list[ObjectFit], times: np.ndarray) -> pa
         for i, angle in enumerate(("roll_rad", "pitch_rad", "yaw_rad")):
             columns[angle] += fit.rpy_rad[:, i].tolist()
         columns["error_m"] += fit.error_m.tolist()
+        columns["max_error_m"] += fit.max_error_m.tolist()
         columns["markers_used"] += fit.markers_used.tolist()
+        columns["status"] += list(fit.status)
     return tables.to_arrow("object_poses", columns)
 
 
@@ -242,12 +214,14 @@ def reconstruct(
     objects: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
     options: IKOptions,
     calibrate_subject: bool = False,
+    object_max_gap_s: float = 0.1,
 ) -> tuple[dict[str, pa.Table], list[SubjectFit], list[ObjectFit]]:
     """All reconstruction tables of one ingested motion.
 
     ``summary`` is the motion's ingestion summary, ``subjects`` maps subject ids to (height m,
     mass kg), ``objects`` maps object ids to (marker names, marker positions in the object
-    frame); ``calibrate_subject`` calibrates each subject's model to its markers first.
+    frame); ``calibrate_subject`` calibrates each subject's model to its markers first;
+    object pose gaps up to ``object_max_gap_s`` are interpolated.
     """
     empty = {name: tables.empty(name) for name in RECONSTRUCTION_TABLES}
     if summary["status"] != "ok":
@@ -277,12 +251,38 @@ def reconstruct(
     object_fits = []
     for obj in spec.get("objects", []):
         names, local = objects[obj["id"]]
-        object_fits.append(
-            fit_object(obj["id"], local, marker_matrix(markers, obj["id"], names, n))
-        )
+        matrix = marker_matrix(markers, obj["id"], names, n)
+        object_fits.append(fit_object(obj["id"], local, matrix, rate, object_max_gap_s))
     parts["object_poses"].append(object_table(motion_id, object_fits, np.arange(n) / rate))
     out = {name: pa.concat_tables(p) if p else empty[name] for name, p in parts.items()}
     return out, subject_fits, object_fits
+
+
+_STREAM_ELEMENTS = {
+    "force_plate": ("ForcePlate", {"Force": ("fx_n", "fy_n", "fz_n"),
+                                   "Torque": ("mx_nm", "my_nm", "mz_nm"),
+                                   "CoP": ("cop_x_m", "cop_y_m", "cop_z_m")}),
+    "force_sensor": ("Force", {"Force": ("fx_n", "fy_n", "fz_n")}),
+    "imu": ("IMU", {"Acceleration": ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2"),
+                    "AngularVelocity": ("gyr_x_radps", "gyr_y_radps", "gyr_z_radps")}),
+}
+
+
+def sensor_streams(sensor_frames: pa.Table) -> list[SensorStream]:
+    """MMM sensor streams (force plates, force sensors, IMUs) from the per-frame table."""
+    frame = sensor_frames.to_pandas()
+    streams = []
+    for (kind, source), rows in frame.groupby(["kind", "source"], sort=True):
+        mmm_kind, elements = _STREAM_ELEMENTS[kind]
+        wide = rows.pivot(index="frame", columns="quantity", values="value").sort_index()
+        times = rows.drop_duplicates("frame").set_index("frame").time_s.sort_index()
+        values = {
+            element: wide[list(names)].to_numpy()
+            for element, names in elements.items()
+            if set(names) <= set(wide.columns)
+        }
+        streams.append(SensorStream.create(mmm_kind, str(source), times.to_numpy(), values))
+    return streams
 
 
 def mmm_motions(
@@ -290,12 +290,14 @@ def mmm_motions(
     object_fits: list[ObjectFit],
     markers: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
     rate_hz: float,
+    streams: Sequence[SensorStream] = (),
 ) -> list[MMMMotion]:
     """The reconstruction as MMM motions: one per subject (model pose, joint angles, observed
     markers) and one per object (pose, markers). ``markers`` maps entity ids to marker names
-    and observed positions (n, k, 3)."""
+    and observed positions (n, k, 3); the sensor ``streams`` (force plates, force sensors,
+    IMUs) go with the first subject."""
     motions = []
-    for result in subject_fits:
+    for index, result in enumerate(subject_fits):
         q, kin = result.fit.q, result.kin
         joints = [i for i, n in enumerate(kin.coordinate_names) if n not in ROOT_JOINTS]
         names, observed = markers[result.subject_id]
@@ -313,6 +315,7 @@ def mmm_motions(
                 model_path="mmm.xml",
                 height_m=body.height,
                 mass_kg=body.mass,
+                sensor_streams=streams if index == 0 else (),
             )
         )
     for fit in object_fits:
@@ -337,9 +340,12 @@ def reconstruct_from_raw(
     markers: pa.Table,
     options: IKOptions,
     calibrate_subject: bool = False,
+    object_max_gap_s: float = 0.1,
+    sensor_frames: pa.Table | None = None,
 ) -> tuple[dict[str, pa.Table], list[MMMMotion], list[SubjectFit]]:
     """Reconstruct an ingested motion, reading subject sizes and object models from the raw
-    dataset; returns the tables, the MMM motions and the subject fits."""
+    dataset; returns the tables, the MMM motions (with the ``sensor_frames`` streams) and the
+    subject fits."""
     spec = summary.get("spec") or {}
     subjects = {}
     for s in spec.get("subjects", []):
@@ -353,7 +359,8 @@ def reconstruct_from_raw(
             np.array([m.position_m for m in model.markers]),
         )
     produced, subject_fits, object_fits = reconstruct(
-        summary["motion_id"], summary, markers, subjects, objects, options, calibrate_subject
+        summary["motion_id"], summary, markers, subjects, objects, options, calibrate_subject,
+        object_max_gap_s,
     )
     n = summary.get("n_frames") or 0
     observed = {
@@ -366,5 +373,8 @@ def reconstruct_from_raw(
     observed |= {
         o: (names, marker_matrix(markers, o, names, n)) for o, (names, _) in objects.items()
     }
-    motions = mmm_motions(subject_fits, object_fits, observed, summary.get("rate_hz") or 1.0)
+    streams = sensor_streams(sensor_frames) if sensor_frames is not None else []
+    motions = mmm_motions(
+        subject_fits, object_fits, observed, summary.get("rate_hz") or 1.0, streams
+    )
     return produced, motions, subject_fits

@@ -888,6 +888,23 @@ def _truth_table(take: Take) -> pa.Table:
     return pa.table(columns)
 
 
+def _contact_truth(take: Take) -> pa.Table:
+    """Ground truth contacts: per subject, frame and foot, whether the foot is in a planned
+    stance that the legs held (the feet are the only supports of the sample's motions)."""
+    columns: dict[str, list] = {"subject": [], "frame": [], "time_s": [], "segment": [],
+                                "in_contact": []}
+    for subject in take.subjects:
+        syn = subject.synthesis
+        for k, t in enumerate(syn.times.tolist()):
+            for side in ("l", "r"):
+                columns["subject"].append(subject.subject)
+                columns["frame"].append(k)
+                columns["time_s"].append(t)
+                columns["segment"].append(f"{side}_foot")
+                columns["in_contact"].append(bool(syn.contacts[side][k]))
+    return pa.table(columns)
+
+
 def _object_truth(take: Take) -> pa.Table:
     columns: dict[str, list] = {"object": [], "frame": [], "time_s": []}
     for key in ("x_m", "y_m", "z_m", *(f"r{i}{j}" for i in range(3) for j in range(3))):
@@ -965,6 +982,7 @@ def _write_take(root: Path, take: Take, meta: dict, rng: np.random.Generator) ->
     write_atomic(folder / "motion.yaml", _yaml(spec))
     truth = root / "ground_truth" / take.motion_id
     _write_parquet(truth / "joint_angles.parquet", _truth_table(take))
+    _write_parquet(truth / "contacts.parquet", _contact_truth(take))
     if take.objects:
         _write_parquet(truth / "object_poses.parquet", _object_truth(take))
 

@@ -255,6 +255,34 @@ TABLES = {
             ),
         ),
         Table(
+            "force_sensors",
+            "External 3-axis force sensors (e.g. a hand-held push sensor) per analog sample.",
+            ("motion_id", "sensor", "sample"),
+            (
+                MOTION,
+                _c("sensor", _S, "sensor name (channel label prefix)", False),
+                _c("sample", _I, "analog sample index from 0", False),
+                TIME,
+                *(_c(f"f{a}_n", _F, f"force {a} in sensor axes, N") for a in "xyz"),
+            ),
+        ),
+        Table(
+            "sensor_frames",
+            "Force plate, force sensor and IMU streams resampled onto the capture's frame "
+            "times (boxcar over one frame's analog samples, then linear interpolation).",
+            ("motion_id", "source", "quantity", "frame"),
+            (
+                MOTION,
+                _c("kind", _S, "force_plate | force_sensor | imu", False),
+                _c("source", _S, "plate<N> for force plates, else the sensor name", False),
+                _c("quantity", _S, "column of the source table, with its unit (e.g. fz_n)",
+                   False),
+                FRAME,
+                TIME,
+                _c("value", _F, "value in the unit the quantity names"),
+            ),
+        ),
+        Table(
             "imu",
             "IMU streams: specific force and angular velocity in sensor axes.",
             ("motion_id", "sensor", "sample"),
@@ -359,7 +387,7 @@ TABLES = {
         ),
         Table(
             "object_poses",
-            "Reconstructed 6-D object poses per frame (NaN: < 3 markers).",
+            "Reconstructed 6-D object poses per frame (motiondb.objects).",
             ("motion_id", "object_id", "frame"),
             (
                 MOTION,
@@ -370,8 +398,87 @@ TABLES = {
                 _c("roll_rad", _F, "roll, rad (R = Rz(yaw)·Ry(pitch)·Rx(roll))"),
                 _c("pitch_rad", _F, "pitch, rad"),
                 _c("yaw_rad", _F, "yaw, rad"),
-                _c("error_m", _F, "mean marker distance after the rigid fit, m"),
-                _c("markers_used", _I, "visible markers"),
+                _c("error_m", _F, "mean distance of the visible markers to the fitted pose, m"),
+                _c("max_error_m", _F, "largest distance of a visible marker to the pose, m"),
+                _c("markers_used", _I, "markers in the fit (visible, outliers left out)"),
+                _c("status", _S, "fitted | interpolated (short gap) | gap (pose NaN)"),
+            ),
+        ),
+        Table(
+            "com",
+            "Whole-body centre of mass per frame (motiondb.analysis); NaN where not fitted.",
+            ("motion_id", "subject_id", "frame"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                *(_c(f"{a}_m", _F, f"CoM {a} in the lab frame, m") for a in "xyz"),
+                *(
+                    _c(f"v{a}_mps", _F, f"CoM velocity {a}, m/s (smoothed finite differences)")
+                    for a in "xyz"
+                ),
+                _c(
+                    "support_margin_m",
+                    _F,
+                    "signed distance of the CoM's ground projection to the support polygon"
+                    " (convex hull of the supporting contact points), m: > 0 inside, < 0"
+                    " outside; NaN without support",
+                ),
+            ),
+        ),
+        Table(
+            "angular_momentum",
+            "Whole-body angular momentum about the CoM per frame, "
+            "L = Σ mᵢ (rᵢ − r_CoM) × (ṙᵢ − ṙ_CoM) + Iᵢ ωᵢ, in lab-frame axes.",
+            ("motion_id", "subject_id", "frame"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                *(_c(f"l{a}_kgm2ps", _F, f"angular momentum about lab axis {a}, kg·m²/s")
+                  for a in "xyz"),
+            ),
+        ),
+        Table(
+            "contacts",
+            "Support contacts per frame and body part (feet, hands, knees, elbows): near the "
+            "floor or an environment element and slow.",
+            ("motion_id", "subject_id", "frame", "segment"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                _c("segment", _S, "contact body: l_foot, r_foot, l_hand, ..., r_elbow", False),
+                _c("in_contact", _B, "the body part supports the body in this frame"),
+                _c("distance_m", _F, "distance of its nearest point to a support surface, m"),
+                _c("speed_mps", _F, "speed of that point, m/s"),
+                _c("surface", _S, "nearest support surface: floor or an environment object id"),
+            ),
+        ),
+        Table(
+            "support_poses",
+            "Whole-body support poses as phases (runs of frames with the same supporting "
+            "body parts) and their transitions.",
+            ("motion_id", "subject_id", "phase"),
+            (
+                MOTION,
+                SUBJECT,
+                _c("phase", _I, "phase index from 0 in time order", False),
+                _c("support", _S, "supporting parts joined by '+' (l_foot+r_foot, ...), "
+                   "none in flight, unknown where not fitted"),
+                _c("kind", _S, "double_support, single_support, flight, multi_contact "
+                   "(hands, knees or elbows involved) or unknown"),
+                _c("n_contacts", _I, "number of supporting body parts"),
+                _c("start_frame", _I, "first frame of the phase"),
+                _c("end_frame", _I, "last frame of the phase"),
+                _c("start_time_s", _F, "time of the first frame, s"),
+                _c("end_time_s", _F, "time just after the last frame (last + 1/rate), s"),
+                _c("duration_s", _F, "end_time_s − start_time_s = frames / rate, s"),
+                _c("previous_support", _S, "support of the preceding phase (the transition "
+                   "into this one); null for the first"),
             ),
         ),
         Table(

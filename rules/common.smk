@@ -69,12 +69,15 @@ def subject_and_object_files(wildcards):
     return [] if spec is None else _entity_files(spec)
 
 
-INGESTED = ("markers", "analog", "force_plates", "imu", "events")
+INGESTED = (
+    "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
+)
 RECONSTRUCTED = (
     "root_poses", "joint_angles", "fit_frames", "fit_summary", "object_poses",
     "subject_calibration",
 )
-PER_MOTION = INGESTED + RECONSTRUCTED
+ANALYSED = ("com", "angular_momentum", "contacts", "support_poses")
+PER_MOTION = INGESTED + RECONSTRUCTED + ANALYSED
 TABLES = (
     "institutions", "projects", "subjects", "anthropometrics", "objects", "object_markers",
     "motions", "motion_subjects", "motion_objects", "motion_tags", "files", *PER_MOTION,
@@ -111,5 +114,7 @@ def all_outputs(wildcards):
         results("model", "mmm.osim"),
         *[results("tables", f"{name}.parquet") for name in TABLES],
         results("reports", "ingest.json"),
+        results("index", "motiondb.duckdb"),
         *[results("motions", m, "motion.xml") for m in motion_ids()],
+        results("site", "index.html"),
     ]

@@ -9,7 +9,9 @@ rule ingest_motion:
         markers=results("motions", "{motion}", "markers.parquet"),
         analog=results("motions", "{motion}", "analog.parquet"),
         force_plates=results("motions", "{motion}", "force_plates.parquet"),
+        force_sensors=results("motions", "{motion}", "force_sensors.parquet"),
         imu=results("motions", "{motion}", "imu.parquet"),
+        sensor_frames=results("motions", "{motion}", "sensor_frames.parquet"),
         events=results("motions", "{motion}", "events.parquet"),
     params:
         raw=RAW,

@@ -5,6 +5,7 @@ rule reconstruct_motion:
     input:
         summary=results("motions", "{motion}", "ingest.json"),
         markers=results("motions", "{motion}", "markers.parquet"),
+        sensor_frames=results("motions", "{motion}", "sensor_frames.parquet"),
         metadata=subject_and_object_files,
     output:
         root_poses=results("motions", "{motion}", "root_poses.parquet"),

@@ -19,7 +19,7 @@ result = ingest_motion(
     motion_id,
     resolve_tag=load_tree().resolve,
     marker_sets={name: s.labels for name, s in load_marker_sets().items()},
-    object_markers=lambda object_id: tuple(m.name for m in load_object(root, object_id).markers),
+    object_model=lambda object_id: load_object(root, object_id),
 )
 for name in PER_MOTION_TABLES:
     tables.write_table(snakemake.output[name], result.tables[name])  # noqa: F821

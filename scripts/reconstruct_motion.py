@@ -18,7 +18,8 @@ ik = params.ik
 options = IKOptions(solver=ik["solver"], joint_set=ik["joint_set"], weights=ik["marker_weights"])
 summary = json.loads(Path(inputs.summary).read_text())
 produced, motions, fits = reconstruct_from_raw(
-    params.raw, summary, pq.read_table(inputs.markers), options, ik["calibrate"]
+    params.raw, summary, pq.read_table(inputs.markers), options, ik["calibrate"],
+    ik["object_max_gap_s"], pq.read_table(inputs.sensor_frames),
 )
 for name in RECONSTRUCTION_TABLES:
     tables.write_table(output[name], produced[name])

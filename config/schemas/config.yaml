@@ -27,10 +27,18 @@ properties:
       solver: {enum: [lm, subplex], default: lm, description: "inverse kinematics solver"}
       joint_set: {type: string, default: markers, description: "joint set fitted besides the root"}
       calibrate: {type: boolean, default: false, description: "calibrate each subject's model to its markers"}
+      object_max_gap_s: {type: number, minimum: 0, default: 0.1, description: "object pose gaps up to this long (s) are interpolated"}
       marker_weights:
         type: object
         additionalProperties: {type: number, exclusiveMinimum: 0}
         default: {}
         description: "per-marker weights of the IK objective (default 1)"
+    default: {}
+  release:
+    type: object
+    additionalProperties: false
+    properties:
+      part_max_mb: {type: number, exclusiveMinimum: 0, default: 2000, description: "size cap of each data archive, MB (10^6 bytes)"}
+      date: {type: string, pattern: '^(\d{4}-\d{2}-\d{2})?$', default: "", description: "release date YYYY-MM-DD; empty: the latest motion date"}
     default: {}
 required: [raw, results, model, ik]

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from motiondb.commands import fit, inspect, model, sample
+from motiondb.commands import fit, inspect, model, object, query, release, sample, verify
 
-COMMANDS: tuple[ModuleType, ...] = (fit, inspect, model, sample)
+COMMANDS: tuple[ModuleType, ...] = (
+    fit, inspect, model, object, query, release, sample, verify
+)

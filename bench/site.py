@@ -1,0 +1,165 @@
+"""Website benchmark: build time and size of the static site for N synthetic motions.
+
+Writes deterministic synthetic tables (``--motions`` motions, default 10,000, over 60 subjects
+and 6 objects, 2–6 random tags from the motion description tree, a C3D and a video row in the
+files table, one fit per subject) and a dataset description, then times :func:`build_site`:
+a cold build into an empty folder, a rebuild with nothing changed, and a rebuild after one
+motion's comment changed (files rewritten are counted). The synthetic motions have no
+per-frame data, so no plots, player data or file copies are made: those cost per motion what
+they cost on the sample (see the sample's site rule benchmark, results/benchmarks/site.tsv).
+Target: a cold build under 2 minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import yaml
+
+from motiondb import tables
+from motiondb.paths import PROJECT_ROOT
+from motiondb.site import build_site
+from motiondb.taxonomy import load_tree
+
+TARGET_S = 120.0
+EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "joint_angles",
+         "fit_frames", "object_poses", "subject_calibration", "anthropometrics",
+         "object_markers")
+
+
+def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
+    """Synthetic tables for ``n_motions`` motions below ``root/tables`` and a raw dataset
+    description in ``root/raw``."""
+    rng = np.random.default_rng(seed)
+    tree = load_tree()
+    leaves = [n.id for n in tree.nodes if not tree.children(n.id)]
+    subjects = [f"s{i:03d}" for i in range(60)]
+    objects = ["cup", "bowl", "whisk", "table", "stairs", "beam"]
+    ids = [f"m{i:05d}" for i in range(n_motions)]
+    durations = rng.uniform(2.0, 30.0, n_motions).round(2)
+    write = tables.write_table
+    out = root / "tables"
+    out.mkdir(parents=True)
+
+    def rows(name: str, data: dict) -> None:
+        write(str(out / f"{name}.parquet"), tables.to_arrow(name, data))
+
+    rows("institutions", {"institution_id": ["lab"], "name": ["Lab"], "country": ["DE"]})
+    rows("projects", {"project_id": ["p"], "name": ["Project"], "institution_id": ["lab"]})
+    rows("subjects", {
+        "subject_id": subjects, "sex": [["female", "male"][i % 2] for i in range(60)],
+        "age_years": rng.uniform(18, 70, 60).round().tolist(),
+        "height_m": rng.uniform(1.5, 2.0, 60).round(2).tolist(),
+        "mass_kg": rng.uniform(45, 110, 60).round(1).tolist()})
+    rows("objects", {"object_id": objects, "label": objects, "kind": ["manipulated"] * 6,
+                     "mass_kg": [0.3] * 6, "mesh": [f"{o}.obj" for o in objects],
+                     "n_markers": [4] * 6, "description": [None] * 6})
+    has_object = rng.random(n_motions) < 0.3
+    who = rng.integers(0, 60, n_motions)
+    rows("motions", {
+        "motion_id": ids, "date": ["2026-01-01"] * n_motions,
+        "institution_id": ["lab"] * n_motions, "project_id": ["p"] * n_motions,
+        "comment": [f"Synthetic motion {i} <b>not bold</b>" for i in range(n_motions)],
+        "status": ["ok"] * n_motions, "error": [None] * n_motions,
+        "rate_hz": [100.0] * n_motions, "n_frames": (durations * 100).astype(int).tolist(),
+        "duration_s": durations.tolist(), "n_subjects": [1] * n_motions,
+        "n_objects": has_object.astype(int).tolist(), "has_video": [True] * n_motions,
+        "has_force": (rng.random(n_motions) < 0.2).tolist(),
+        "has_imu": (rng.random(n_motions) < 0.1).tolist()})
+    rows("motion_subjects", {
+        "motion_id": ids, "subject_id": [subjects[w] for w in who],
+        "marker_set": ["kit"] * n_motions, "prefix": [""] * n_motions,
+        "detected_marker_set": ["kit"] * n_motions, "n_markers": [53] * n_motions})
+    with_objects = [i for i in range(n_motions) if has_object[i]]
+    rows("motion_objects", {
+        "motion_id": [ids[i] for i in with_objects],
+        "object_id": [objects[i % 6] for i in with_objects],
+        "prefix": [""] * len(with_objects), "n_markers": [4] * len(with_objects)})
+    tags = [(ids[i], t) for i in range(n_motions)
+            for t in sorted(set(rng.choice(leaves, rng.integers(2, 7)).tolist()))]
+    rows("motion_tags", {"motion_id": [m for m, _ in tags], "node_id": [t for _, t in tags]})
+    files = [(m, f"raw/motions/{m}/{m}{ext}", kind) for m in ids
+             for ext, kind in ((".c3d", "c3d"), ("_cam1.mp4", "video"))]
+    rows("files", {
+        "motion_id": [f[0] for f in files], "path": [f[1] for f in files],
+        "kind": [f[2] for f in files], "bytes": rng.integers(10**5, 10**7, len(files)).tolist(),
+        "sha256": [f"{i:064x}" for i in range(len(files))],
+        "visibility": ["public"] * len(files), "originated_from": [None] * len(files)})
+    errors = rng.uniform(0.0005, 0.03, n_motions)
+    rows("fit_summary", {
+        "motion_id": ids, "subject_id": [subjects[w] for w in who], "solver": ["lm"] * n_motions,
+        "frames": (durations * 100).astype(int).tolist(),
+        "frames_fitted": (durations * 100).astype(int).tolist(),
+        "mean_error_m": errors.tolist(), "worst_frame_error_m": (errors * 1.5).tolist(),
+        "max_error_m": (errors * 3).tolist(), "frames_per_second": [500.0] * n_motions})
+    rows("fit_quality", {"category": ["walk"], "motions": [n_motions],
+                         "frames": [int((durations * 100).sum())],
+                         "mean_error_m": [float(errors.mean())],
+                         "worst_frame_error_m": [float(errors.mean() * 1.5)]})
+    for name in EMPTY:
+        write(str(out / f"{name}.parquet"), tables.empty(name))
+    raw = root / "raw"
+    for folder in ("subjects", "motions"):
+        (raw / folder).mkdir(parents=True)
+    (raw / "dataset.yaml").write_text(yaml.safe_dump({
+        "name": "Synthetic benchmark", "version": "1.0.0", "license": "CC-BY-4.0",
+        "citation": {"text": "Synthetic benchmark dataset."},
+        "institutions": [{"id": "lab", "name": "Lab", "country": "DE"}],
+        "projects": [{"id": "p", "name": "Project", "institution": "lab"}]}))
+
+
+def _size(folder: Path) -> tuple[int, int]:
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    return len(files), sum(p.stat().st_size for p in files)
+
+
+def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
+    """Run the site benchmark; print and write the table."""
+    parser = argparse.ArgumentParser(prog="python -m bench site",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--motions", type=int, default=10_000, help="synthetic motions")
+    parser.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "site.md")
+    args = parser.parse_args(list(argv))
+    with tempfile.TemporaryDirectory(prefix="bench-site-") as tmp:
+        root = Path(tmp)
+        write_synthetic(root, args.motions)
+        site = root / "site"
+        lines = ["| build | seconds | CPU seconds | files written | files | size (MB) |",
+                 "|---|--:|--:|--:|--:|--:|"]
+        began, cpu = time.perf_counter(), time.process_time()
+        report = build_site(root, root / "raw", site)
+        cold = time.perf_counter() - began
+        count, size = _size(site)
+        lines.append(f"| cold | {cold:.1f} | {time.process_time() - cpu:.1f} | "
+                     f"{len(report.written)} | {count} | {size / 1e6:.1f} |")
+        began, cpu = time.perf_counter(), time.process_time()
+        report = build_site(root, root / "raw", site)
+        lines.append(f"| nothing changed | {time.perf_counter() - began:.1f} | "
+                     f"{time.process_time() - cpu:.1f} | {len(report.written)} | {count} | "
+                     f"{size / 1e6:.1f} |")
+        motions = tables.TABLES["motions"].schema
+        table = pq.read_table(root / "tables" / "motions.parquet").to_pylist()
+        table[0]["comment"] = "changed"
+        columns = {f.name: [row[f.name] for row in table] for f in motions}
+        tables.write_table(str(root / "tables" / "motions.parquet"),
+                           tables.to_arrow("motions", columns))
+        began, cpu = time.perf_counter(), time.process_time()
+        report = build_site(root, root / "raw", site)
+        lines.append(f"| one motion changed | {time.perf_counter() - began:.1f} | "
+                     f"{time.process_time() - cpu:.1f} | "
+                     f"{len(report.written)} ({', '.join(sorted(report.written))}) | {count} | "
+                     f"{size / 1e6:.1f} |")
+    verdict = "PASS" if cold < TARGET_S else "MISS"
+    text = "\n".join([
+        f"Site build, {args.motions} synthetic motions ({pinning}; wall-clock and CPU seconds)", "",
+        *lines, "", f"Target: cold build < {TARGET_S:.0f} s: {cold:.1f} s, {verdict}", ""])
+    print(text)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text, encoding="utf-8")
+    return 0

@@ -1,0 +1,111 @@
+"""Example DuckDB SQL queries against the published tables, run when the site is built.
+
+Each table ``results/tables/<name>.parquet`` is a view ``<name>``; every example orders its rows
+so that the captured results are deterministic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import duckdb
+
+from motiondb.errors import InputError
+
+
+@dataclass(frozen=True)
+class SqlExample:
+    """A titled SQL query with a one-line explanation."""
+
+    title: str
+    explanation: str
+    sql: str
+
+
+SQL_EXAMPLES = (
+    SqlExample(
+        "Walking motions slower than 1 m/s",
+        "Average horizontal speed of the reconstructed root (pelvis) between the first and the "
+        "last fitted frame, for motions tagged walk.",
+        """WITH fitted AS (
+  SELECT * FROM root_poses WHERE isfinite(x_m) AND isfinite(y_m)
+), speed AS (
+  SELECT motion_id, subject_id,
+         sqrt(power(arg_max(x_m, frame) - arg_min(x_m, frame), 2)
+              + power(arg_max(y_m, frame) - arg_min(y_m, frame), 2))
+         / (max(time_s) - min(time_s)) AS speed_mps
+  FROM fitted GROUP BY motion_id, subject_id
+)
+SELECT s.motion_id, s.subject_id, round(s.speed_mps, 3) AS speed_mps
+FROM speed AS s JOIN motion_tags AS t USING (motion_id)
+WHERE t.node_id = 'walk' AND s.speed_mps < 1.0
+ORDER BY s.speed_mps, s.motion_id, s.subject_id""",
+    ),
+    SqlExample(
+        "Mean knee flexion by subject height",
+        "Mean of the left and right knee joint angles (LKx, RKx) over all fitted frames of each "
+        "subject, in degrees (MMM sign convention), with the subject's height.",
+        """SELECT s.subject_id, s.height_m,
+       count(DISTINCT j.motion_id) AS motions,
+       round(degrees(avg(j.angle_rad)), 2) AS mean_knee_angle_deg,
+       round(degrees(avg(abs(j.angle_rad))), 2) AS mean_abs_knee_angle_deg
+FROM joint_angles AS j JOIN subjects AS s USING (subject_id)
+WHERE j.joint IN ('LKx', 'RKx') AND isfinite(j.angle_rad)
+GROUP BY s.subject_id, s.height_m
+ORDER BY s.height_m, s.subject_id""",
+    ),
+    SqlExample(
+        "Recorded time per subject",
+        "Number of motions and total capture duration of each subject.",
+        """SELECT ms.subject_id, count(*) AS motions, round(sum(m.duration_s), 2) AS total_s
+FROM motion_subjects AS ms JOIN motions AS m USING (motion_id)
+GROUP BY ms.subject_id ORDER BY ms.subject_id""",
+    ),
+    SqlExample(
+        "Motions with the largest marker error",
+        "The five subject fits with the largest mean marker error (mm).",
+        """SELECT motion_id, subject_id, round(mean_error_m * 1000, 3) AS mean_error_mm,
+       round(worst_frame_error_m * 1000, 3) AS worst_frame_mm
+FROM fit_summary ORDER BY mean_error_m DESC, motion_id, subject_id LIMIT 5""",
+    ),
+)
+
+
+def _cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def run_sql_examples(
+    tables_dir: Path, examples: tuple[SqlExample, ...] = SQL_EXAMPLES
+) -> list[dict]:
+    """Run every example against the Parquet tables in ``tables_dir``; results as strings.
+
+    An example that fails (e.g. a table is missing) is reported with its error instead of rows.
+    """
+    connection = duckdb.connect(":memory:")
+    try:
+        for path in sorted(Path(tables_dir).glob("*.parquet")):
+            quoted = str(path).replace("'", "''")
+            connection.execute(
+                f'CREATE VIEW "{path.stem}" AS SELECT * FROM read_parquet(\'{quoted}\')'
+            )
+        out = []
+        for example in examples:
+            try:
+                cursor = connection.execute(example.sql)
+                columns = [d[0] for d in cursor.description]
+                rows = [[_cell(v) for v in row] for row in cursor.fetchall()]
+                out.append({"example": example, "columns": columns, "rows": rows, "error": None})
+            except duckdb.Error as exc:
+                error = str(exc).splitlines()[0]
+                out.append({"example": example, "columns": [], "rows": [], "error": error})
+        return out
+    except duckdb.Error as exc:
+        raise InputError(tables_dir, f"cannot open the tables in DuckDB: {exc}") from None
+    finally:
+        connection.close()

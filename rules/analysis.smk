@@ -1,0 +1,26 @@
+# Per motion: centre of mass, whole-body angular momentum, support contacts and support poses.
+
+
+rule analyse_motion:
+    input:
+        summary=results("motions", "{motion}", "ingest.json"),
+        root_poses=results("motions", "{motion}", "root_poses.parquet"),
+        joint_angles=results("motions", "{motion}", "joint_angles.parquet"),
+        object_poses=results("motions", "{motion}", "object_poses.parquet"),
+        subject_calibration=results("motions", "{motion}", "subject_calibration.parquet"),
+        metadata=subject_and_object_files,
+    output:
+        com=results("motions", "{motion}", "com.parquet"),
+        angular_momentum=results("motions", "{motion}", "angular_momentum.parquet"),
+        contacts=results("motions", "{motion}", "contacts.parquet"),
+        support_poses=results("motions", "{motion}", "support_poses.parquet"),
+    params:
+        raw=RAW,
+    log:
+        results("logs", "analysis", "{motion}.log"),
+    benchmark:
+        results("benchmarks", "analysis", "{motion}.tsv")
+    conda:
+        "../environment.yml"
+    script:
+        "../scripts/analyse_motion.py"

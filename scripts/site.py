@@ -1,0 +1,16 @@
+"""Snakemake entry point: build the static website from the tables and per-motion results."""
+
+from pathlib import Path
+
+from _logging import configure_logging
+
+from motiondb.site import build_site
+
+log = configure_logging(snakemake)  # noqa: F821
+params, output = snakemake.params, snakemake.output  # noqa: F821
+site = Path(output.index).parent  # <results>/site/index.html
+report = build_site(site.parent, Path(params.raw), site)
+log.info("site: %d files written, %d unchanged, %d removed", len(report.written),
+         len(report.unchanged), len(report.removed))
+for motion_id, error in report.failed:
+    log.error("FAILED motion page %s: %s", motion_id, error)

@@ -1,0 +1,310 @@
+"""The DuckDB index: tables, views, tree closure, macros, facets, read-only sharing, atomicity."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import duckdb
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from motiondb import index, tables
+from motiondb.errors import InputError
+from motiondb.query import motion_ids, search
+from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
+
+NAN = math.nan
+DATA = {
+    "institutions": [{"institution_id": "lab-a", "name": "Lab A", "country": "DE"}],
+    "projects": [{"project_id": "p1", "name": "Walking Study", "institution_id": "lab-a"}],
+    "subjects": [
+        {"subject_id": "f1", "sex": "female", "age_years": 24.0, "height_m": 1.62, "mass_kg": 55.0},
+        {"subject_id": "m1", "sex": "male", "age_years": 40.0, "height_m": 1.85, "mass_kg": 90.0},
+        {"subject_id": "u1", "sex": "unknown", "age_years": NAN, "height_m": 1.70, "mass_kg": 70.0},
+    ],
+    "objects": [
+        {"object_id": "cup", "label": "cup", "kind": "manipulated"},
+        {"object_id": "tbl", "label": "table", "kind": "environment"},
+    ],
+    "motions": [
+        {
+            "motion_id": "m_walk",
+            "status": "ok",
+            "duration_s": 5.0,
+            "has_video": True,
+            "has_force": False,
+            "has_imu": False,
+            "n_subjects": 1,
+            "institution_id": "lab-a",
+            "project_id": "p1",
+        },
+        {
+            "motion_id": "m_run",
+            "status": "ok",
+            "duration_s": 12.0,
+            "has_video": False,
+            "has_force": True,
+            "has_imu": False,
+            "n_subjects": 1,
+            "institution_id": "lab-a",
+        },
+        {
+            "motion_id": "m_pour",
+            "status": "ok",
+            "duration_s": 8.0,
+            "has_video": True,
+            "has_force": False,
+            "has_imu": True,
+            "n_subjects": 1,
+            "project_id": "p1",
+        },
+        {"motion_id": "m_pair", "status": "ok", "duration_s": 3.0, "n_subjects": 2},
+        {"motion_id": "m_failed", "status": "failed", "error": "bad.c3d: truncated"},
+    ],
+    "motion_subjects": [
+        {"motion_id": m, "subject_id": s}
+        for m, s in (
+            ("m_walk", "f1"),
+            ("m_run", "m1"),
+            ("m_pour", "u1"),
+            ("m_pair", "f1"),
+            ("m_pair", "m1"),
+        )
+    ],
+    "motion_objects": [
+        {"motion_id": "m_pour", "object_id": "cup"},
+        {"motion_id": "m_pour", "object_id": "tbl"},
+    ],
+    "motion_tags": [
+        {"motion_id": m, "node_id": n}
+        for m, n in (
+            ("m_walk", "walk"),
+            ("m_walk", "slow"),
+            ("m_run", "run"),
+            ("m_run", "fast"),
+            ("m_pour", "pour"),
+            ("m_pour", "right-handed"),
+            ("m_pair", "walk"),
+            ("m_pair", "forward"),
+        )
+    ],
+    "fit_summary": [
+        {"motion_id": "m_walk", "subject_id": "f1", "mean_error_m": 0.001},
+        {"motion_id": "m_run", "subject_id": "m1", "mean_error_m": 0.02},
+        {"motion_id": "m_pour", "subject_id": "u1", "mean_error_m": NAN},
+        {"motion_id": "m_pair", "subject_id": "f1", "mean_error_m": 0.002},
+        {"motion_id": "m_pair", "subject_id": "m1", "mean_error_m": 0.05},
+    ],
+    "markers": [
+        {
+            "motion_id": "m_walk",
+            "entity_id": "f1",
+            "frame": f,
+            "time_s": f / 100,
+            "marker": "LASI",
+            "x_m": 0.1 * f,
+            "y_m": 0.0,
+            "z_m": 1.0,
+        }
+        for f in range(3)
+    ],
+}
+ALL = {"m_failed", "m_pair", "m_pour", "m_run", "m_walk"}
+
+
+def write_tables(folder: Path, data: dict[str, list[dict]] = DATA) -> dict[str, Path]:
+    """Parquet files with the published schemas; columns not given are null."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for name, rows in data.items():
+        schema = tables.TABLES[name].schema
+        columns = {f.name: [row.get(f.name) for row in rows] for f in schema}
+        paths[name] = folder / f"{name}.parquet"
+        tables.write_table(str(paths[name]), tables.to_arrow(name, columns))
+    return paths
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("results")
+    paths = write_tables(root / "tables")
+    out = root / "index" / "motiondb.duckdb"
+    index.build_index(paths, load_tree(), out)
+    return out
+
+
+@pytest.fixture()
+def con(built: Path):
+    with index.connect(built) as connection:
+        yield connection
+
+
+def test_tables_copied_and_per_frame_tables_viewed(built: Path, con, monkeypatch) -> None:
+    views = {
+        r[0]
+        for r in con.execute("SELECT view_name FROM duckdb_views() WHERE NOT internal").fetchall()
+    }
+    assert views == {"markers"}
+    monkeypatch.chdir("/")  # the view's relative path resolves against the index's folder
+    assert con.execute("SELECT frame, x_m FROM markers ORDER BY frame").fetchall() == [
+        (0, 0.0),
+        (1, 0.1),
+        (2, 0.2),
+    ]
+    for name in DATA:
+        parquet = pq.read_table(built.parent.parent / "tables" / f"{name}.parquet")
+        rows = con.sql(f"SELECT * FROM {name}").to_arrow_table()
+        assert rows.schema.names == parquet.schema.names
+        assert sorted(map(repr, rows.to_pylist())) == sorted(map(repr, parquet.to_pylist()))
+    comment = con.execute(
+        "SELECT comment FROM duckdb_columns() WHERE table_name = 'subjects' "
+        "AND column_name = 'height_m'"
+    ).fetchone()[0]
+    assert comment == "body height, m"
+
+
+def test_tree_closure_matches_parent_walk(con) -> None:
+    nodes = yaml.safe_load(DEFAULT_TREE_PATH.read_text(encoding="utf-8"))["nodes"]
+    parent = {n["id"]: n["parent"] for n in nodes}
+    expected = set()
+    for node in parent:
+        current, depth = node, 0
+        while current is not None:
+            expected.add((current, node, depth))
+            current, depth = parent[current], depth + 1
+    rows = con.execute("SELECT ancestor, descendant, depth FROM tree_closure").fetchall()
+    assert len(rows) == len(expected) and set(rows) == expected
+    ranges = con.execute(
+        "SELECT a.node_id, list(d.node_id ORDER BY d.node_id) FROM tree_nodes a "
+        "JOIN tree_nodes d ON d.node_key BETWEEN a.node_key AND a.last_key GROUP BY a.node_id"
+    ).fetchall()
+    below = {}
+    for ancestor, descendant, _ in expected:
+        below.setdefault(ancestor, []).append(descendant)
+    assert {a: sorted(d) for a, d in ranges} == {a: sorted(d) for a, d in below.items()}
+
+
+def test_macros(con) -> None:
+    under = con.execute("SELECT * FROM motions_under('motion/locomotion/bipedal')").fetchall()
+    assert under == [("m_pair",), ("m_run",), ("m_walk",)]
+    assert con.execute("SELECT * FROM motions_under('walk')").fetchall() == [
+        ("m_pair",),
+        ("m_walk",),
+    ]
+    assert con.execute("SELECT count(*) FROM subtree('modalities/speed')").fetchone()[0] == 4
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("locomotion/bipedal", {"m_pair", "m_run", "m_walk"}),
+        ("sex:female", {"m_walk", "m_pair"}),
+        ("sex:FEMALE AND NOT walk", set()),
+        ("age:20..30", {"m_walk", "m_pair"}),
+        ("NOT age:20..", {"m_pour", "m_failed"}),  # u1's age is unknown: never matches
+        ("height>=1.8", {"m_run", "m_pair"}),
+        ("mass<70", {"m_walk", "m_pair"}),
+        ("mass<=70 AND NOT mass<70", {"m_pour"}),
+        ("subjects>=2", {"m_pair"}),
+        ("object:cup OR object:table", {"m_pour"}),
+        ("object:tbl", {"m_pour"}),
+        ("NOT object:any", ALL - {"m_pour"}),
+        ("has:video", {"m_walk", "m_pour"}),
+        ("has:force OR has:imu", {"m_run", "m_pour"}),
+        ("institution:LAB-A", {"m_walk", "m_run"}),
+        ('institution:"lab a"', {"m_walk", "m_run"}),
+        ('project:"walking study" OR project:p1', {"m_walk", "m_pour"}),
+        ("duration>5", {"m_run", "m_pour"}),
+        ("duration:3..5", {"m_walk", "m_pair"}),
+        ("error<0.03", {"m_walk", "m_run"}),  # m_pair's worst subject is 0.05 m; m_pour NaN
+        ("error>0.01", {"m_run", "m_pair"}),
+        ("NOT error<0.03", {"m_pair", "m_pour", "m_failed"}),
+        ("walk AND sex:female AND sex:male", {"m_pair"}),
+        ("NOT (walk OR run OR pour)", {"m_failed"}),
+    ],
+)
+def test_facets_and_tags(con, text: str, expected: set[str]) -> None:
+    assert motion_ids(con, text, index.index_tree(con)) == sorted(expected)
+
+
+def test_search_returns_motion_rows_with_tags(built: Path) -> None:
+    frame = search(built, "walk AND NOT slow")
+    assert frame["motion_id"].tolist() == ["m_pair"]
+    assert frame["n_subjects"].tolist() == [2]
+    assert list(frame["tags"][0]) == [
+        "modalities/direction/forward",
+        "motion/locomotion/bipedal/walk",
+    ]
+
+
+def test_opens_read_only_in_two_processes_at_once(built: Path, tmp_path: Path) -> None:
+    script = textwrap.dedent("""
+        import sys, time
+        from pathlib import Path
+        from motiondb import index
+        from motiondb.query import motion_ids
+        con = index.connect(sys.argv[1])
+        Path(sys.argv[2]).touch()
+        deadline = time.monotonic() + 60
+        while not Path(sys.argv[3]).exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        print(",".join(motion_ids(con, "locomotion/bipedal AND NOT run", index.index_tree(con))))
+    """)
+    a, b = tmp_path / "a", tmp_path / "b"
+    runs = [
+        subprocess.Popen(
+            [sys.executable, "-c", script, str(built), str(mine), str(other)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for mine, other in ((a, b), (b, a))
+    ]
+    outputs = [run.communicate(timeout=120) for run in runs]
+    assert [run.returncode for run in runs] == [0, 0], outputs
+    assert [out.strip() for out, _ in outputs] == ["m_pair,m_walk"] * 2
+    with pytest.raises(duckdb.Error):
+        index.connect(built).execute("CREATE TABLE t (x INTEGER)")
+
+
+def dump(path: Path) -> dict[str, str]:
+    """Every table's rows (repr, so that NaN compares equal), by name."""
+    with index.connect(path) as con:
+        names = [
+            r[0]
+            for r in con.execute(
+                "SELECT table_name FROM duckdb_tables() ORDER BY table_name"
+            ).fetchall()
+        ]
+        return {n: repr(con.execute(f'SELECT * FROM "{n}"').fetchall()) for n in names}
+
+
+def test_failed_build_keeps_the_previous_index(built: Path, tmp_path: Path) -> None:
+    data = dict(
+        DATA, motion_tags=[*DATA["motion_tags"], {"motion_id": "m_run", "node_id": "sprnt"}]
+    )
+    paths = write_tables(tmp_path, data)
+    out = tmp_path / "index" / "motiondb.duckdb"
+    index.build_index(write_tables(tmp_path / "good"), load_tree(), out)
+    before = dump(out)
+    with pytest.raises(InputError, match=r"motion_tags\.parquet.*\['sprnt'\]"):
+        index.build_index(paths, load_tree(), out)
+    assert dump(out) == before
+    assert sorted(p.name for p in out.parent.iterdir()) == ["motiondb.duckdb"]
+    with pytest.raises(InputError, match="without the tables"):
+        index.build_index({"motions": paths["motions"]}, load_tree(), out)
+    with pytest.raises(InputError, match="not a MotionDB index"):
+        duckdb.connect(str(tmp_path / "other.duckdb")).close()
+        index.connect(tmp_path / "other.duckdb")
+
+
+def test_rebuild_gives_identical_contents(built: Path, tmp_path: Path) -> None:
+    again = tmp_path / "index" / "motiondb.duckdb"
+    index.build_index(write_tables(tmp_path / "tables"), load_tree(), again)
+    assert dump(again) == dump(built)
+    assert again.stat().st_size == built.stat().st_size

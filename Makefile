@@ -12,6 +12,7 @@ $(STAMP): requirements.lock pyproject.toml site/package-lock.json
 	$(PY) -m pip install --quiet -r requirements.lock
 	$(PY) -m pip install --quiet --no-deps -e .
 	command -v chromium >/dev/null || apt-get install -y chromium  # browser tests of the site
+	test -f /usr/share/opencv4/haarcascades/haarcascade_profileface.xml || apt-get install -y opencv-data  # face cascades (motiondb.haar)
 	npm ci --prefix site  # three.js, vendored into the website by the site rule
 	touch $(STAMP)
 

@@ -115,6 +115,7 @@ class Result:
     note: str = ""
     timed_frames: int | None = None  # frames the time covers, when not all (OpenSim)
     subset: bool = False  # lm on the first frames only, to compare with subplex or OpenSim
+    objective_m2: float | None = None  # Σ over frames and markers of squared distances
 
     @property
     def fps(self) -> float | None:
@@ -251,15 +252,18 @@ def _wholebody_case(file: str, set_name: str, frames: int) -> Case | str:
 # --- scoring --------------------------------------------------------------------------------
 
 
-def frame_errors(kin: Kinematics, q: np.ndarray, markers: np.ndarray) -> np.ndarray:
-    """Per-frame mean marker distance (m) of ``kin`` at ``q`` to ``markers`` (NaN: not fitted)."""
+def frame_errors(
+    kin: Kinematics, q: np.ndarray, markers: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame mean marker distance (m) and sum of squared distances (m², the IK objective
+    with unit weights) of ``kin`` at ``q`` to ``markers`` (NaN: not fitted)."""
     data = kin.new_data()
-    out = np.full(len(q), np.nan)
+    mean, squares = np.full(len(q), np.nan), np.full(len(q), np.nan)
     for k, row in enumerate(q):
         if np.isfinite(row).all():
             distance = np.linalg.norm(marker_positions(kin, row, data) - markers[k], axis=1)
-            out[k] = np.nanmean(distance)
-    return out
+            mean[k], squares[k] = np.nanmean(distance), np.nansum(distance**2)
+    return mean, squares
 
 
 def joint_rms_deg(q: np.ndarray, truth: np.ndarray, joints: np.ndarray) -> float:
@@ -279,7 +283,7 @@ def score(
     timed_frames: int | None = None,
 ) -> Result:
     """A table row: marker errors with our FK and, with ground truth, the joint RMS error."""
-    errors = frame_errors(kin, q, markers)
+    errors, squares = frame_errors(kin, q, markers)
     fitted = int(np.isfinite(errors).sum())
     joints = Solver(kin, IKOptions(joint_set=JOINT_SET)).active[6:]
     rms = None
@@ -296,6 +300,7 @@ def score(
         rms,
         note,
         timed_frames,
+        objective_m2=float(np.nansum(squares)) if fitted else None,
     )
 
 
@@ -637,7 +642,12 @@ def targets(report: Report) -> tuple[list[str], bool]:
             check(name, None, "no fitted frames")
             return
         ok = lm.mean_mm < other.mean_mm if strict else lm.mean_mm <= other.mean_mm
-        check(name, ok, f"{lm.mean_mm:.2f} vs {other.mean_mm:.2f} mm ({lm.frames} frames)")
+        objective = ""
+        if lm.objective_m2 is not None and other.objective_m2 is not None:
+            objective = (f"; objective Σd² {lm.objective_m2 * 1e6:.0f} vs "
+                         f"{other.objective_m2 * 1e6:.0f} mm²")
+        check(name, ok, f"{lm.mean_mm:.2f} vs {other.mean_mm:.2f} mm ({lm.frames} frames"
+                        f"{objective})")
 
     for lm, other in _pairs(report, "subplex"):
         compare(f"lm mean error ≤ subplex, {lm.dataset}", lm, other, strict=False)

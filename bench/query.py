@@ -3,11 +3,20 @@
 Writes ``--motions`` synthetic motions (default 1,000,000) with ``--tags`` distinct tags each
 (default 8), drawn with a fixed seed from the project's tree (leaves and inner nodes alike), as
 the published Parquet tables, builds the index from them with :func:`motiondb.index.build_index`
-(timed: wall-clock seconds), then runs a 5-term boolean query with subtree terms through
-:func:`motiondb.query.motion_ids` (parse, resolve, compile, execute, fetch the ids) ``--runs``
-times on a read-only connection and reports the p50 and p95 latency. The process is pinned to
-one core (``bench.__main__``) and DuckDB runs one thread. The ids are checked against a NumPy
-evaluation of the same query on the generated tags.
+(timed: wall-clock seconds), then times a 5-term boolean query with subtree terms ``--runs``
+times on a read-only connection, each run (parse, resolve, compile, execute, fetch) as
+
+- ``motion_ids``: :func:`motiondb.query.motion_ids`, the sorted id strings of all matches;
+- ``matching set``: :func:`motiondb.query.matching_keys`, the matches as motion keys only;
+- the same two with the previous SQL shape as the baseline: ``tag_bits_<w>`` UBIGINT columns
+  (bit ``k % 64`` of column ``k // 64`` for node ``k`` and its ancestors) in one row per motion,
+  tested row by row (``SELECT motion_id ... WHERE (tag_bits_1 & ?) <> 0 AND ... ORDER BY
+  motion_key``, ``fetchall``), in a table built beside the index from the same data;
+
+interleaved run by run, and reports p50 and p95 of the wall-clock latency, p50 of the process
+CPU time (what a busy machine does not inflate as much), and the baseline / new ratios. The
+process is pinned to one core (``bench.__main__``) and DuckDB runs as many threads as the
+process has CPUs. The results are checked against a NumPy evaluation of the query.
 """
 
 from __future__ import annotations
@@ -17,20 +26,22 @@ import os
 import statistics
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import duckdb
 import numpy as np
 import pyarrow as pa
 
 from motiondb import index, tables
 from motiondb.paths import PROJECT_ROOT
-from motiondb.query import motion_ids
+from motiondb.query import And, Expr, Not, Or, Tag, compile_query, matching_keys, motion_ids, parse
 from motiondb.taxonomy import Tree, load_tree
 
 QUERY = "locomotion/bipedal AND (forward OR backward) AND NOT slow OR sport/kick"
 TARGET_P50_MS = 50.0
 SEED = 5
+BASELINE_BITS = 64
 
 
 def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.ndarray:
@@ -42,13 +53,13 @@ def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.nd
     keys = np.sort(rng.integers(0, len(tree), (motions, tags), dtype=np.int32), axis=1)
     first = np.ones(keys.shape, bool)
     first[:, 1:] = keys[:, 1:] != keys[:, :-1]
-    ids = np.char.add("m", np.char.zfill(np.arange(motions).astype(str), 7))
-    node_ids = np.array([node.id for node in tree.nodes])
+    ids = pa.array([f"m{i:07d}" for i in range(motions)], pa.string())
+    node_ids = pa.array([node.id for node in tree.nodes], pa.string())
     n = motions
     columns = {
         "motions": {
             "motion_id": ids,
-            "status": np.full(n, "ok"),
+            "status": pa.repeat(pa.scalar("ok"), n),
             "duration_s": rng.uniform(1, 30, n),
             "n_subjects": np.ones(n, np.int32),
             "has_video": rng.random(n) < 0.5,
@@ -56,8 +67,8 @@ def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.nd
             "has_imu": rng.random(n) < 0.1,
         },
         "motion_tags": {
-            "motion_id": np.repeat(ids, tags)[first.ravel()],
-            "node_id": node_ids[keys[first]],
+            "motion_id": ids.take(np.nonzero(first)[0]),
+            "node_id": node_ids.take(keys[first]),
         },
     }
     for name in index.SEARCH_INPUTS:
@@ -72,6 +83,54 @@ def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.nd
             str(folder / f"{name}.parquet"), pa.Table.from_arrays(arrays, schema=schema)
         )
     return keys
+
+
+def baseline_table(con: duckdb.DuckDBPyConnection, db: Path, tree: Tree) -> None:
+    """``baseline_motions(motion_key, motion_id, tag_bits_<w>)`` of the index at ``db``: the
+    previous search layout, one row per motion with its tag closure bits."""
+    con.execute("ATTACH ? AS idx (READ_ONLY)", [str(db)])
+    bits = ",\n".join(
+        f"coalesce(bit_or(1::UBIGINT << (a.node_key % {BASELINE_BITS})) FILTER "
+        f"(WHERE a.node_key // {BASELINE_BITS} = {w}), 0)::UBIGINT AS tag_bits_{w}"
+        for w in range(-(-len(tree) // BASELINE_BITS))
+    )
+    con.execute(f"""
+        CREATE TABLE baseline_motions AS
+        SELECT m.motion_key, m.motion_id, {bits}
+        FROM idx.search_motions AS m
+        LEFT JOIN idx.motion_tags AS t ON t.motion_id = m.motion_id
+        LEFT JOIN idx.tree_closure AS c ON c.descendant = t.node_id
+        LEFT JOIN idx.tree_nodes AS a ON a.node_id = c.ancestor
+        GROUP BY m.motion_key, m.motion_id ORDER BY m.motion_key
+    """)
+    con.execute("DETACH idx")
+
+
+def baseline_condition(expr: Expr, keys: dict[str, int], params: list[int]) -> str:
+    """The previous compiler's SQL condition of a tag-only query over ``baseline_motions``."""
+    if isinstance(expr, Tag):
+        word, bit = divmod(keys[expr.node_id], BASELINE_BITS)
+        params.append(1 << bit)
+        return f"(m.tag_bits_{word} & ?::UBIGINT) <> 0"
+    if isinstance(expr, Not):
+        return f"NOT ({baseline_condition(expr.operand, keys, params)})"
+    if not isinstance(expr, And | Or):
+        raise TypeError(f"the baseline compiles tags only, not {expr!r}")
+    joiner = " AND " if isinstance(expr, And) else " OR "
+    return "(" + joiner.join(baseline_condition(e, keys, params) for e in expr.operands) + ")"
+
+
+def baseline_query(con: duckdb.DuckDBPyConnection, tree: Tree, *, ids: bool) -> list[str] | int:
+    """QUERY the previous way: the sorted ids (``ids``) or the number of matches."""
+    params: list[int] = []
+    condition = baseline_condition(
+        parse(QUERY, tree), {n.id: k for k, n in enumerate(tree.nodes)}, params
+    )
+    if not ids:
+        sql = f"SELECT count(*) FROM baseline_motions AS m WHERE {condition}"
+        return con.execute(sql, params).fetchone()[0]
+    sql = f"SELECT m.motion_id FROM baseline_motions AS m WHERE {condition} ORDER BY m.motion_key"
+    return [row[0] for row in con.execute(sql, params).fetchall()]
 
 
 def brute_force(tree: Tree, keys: np.ndarray) -> int:
@@ -89,6 +148,13 @@ def brute_force(tree: Tree, keys: np.ndarray) -> int:
     return int(hit.sum())
 
 
+def _timed(run: Callable[[], object]) -> tuple[float, float]:
+    """Wall-clock and process CPU milliseconds of one call."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    run()
+    return 1000 * (time.perf_counter() - wall), 1000 * (time.process_time() - cpu)
+
+
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     """Run the query benchmark; print the figures and write them to a file."""
     parser = argparse.ArgumentParser(
@@ -102,6 +168,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     args = parser.parse_args(list(argv))
 
     tree = load_tree()
+    threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     with tempfile.TemporaryDirectory(prefix="bench-query-") as tmp:
         folder = Path(tmp) / "tables"
         folder.mkdir()
@@ -110,49 +177,73 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         written = time.perf_counter() - began
         db = Path(tmp) / "index" / "motiondb.duckdb"
         paths = {name: folder / f"{name}.parquet" for name in index.SEARCH_INPUTS}
-        began = time.perf_counter()
+        began, build_cpu = time.perf_counter(), time.process_time()
         index.build_index(paths, tree, db)
-        build_s = time.perf_counter() - began
+        build_s, build_cpu = time.perf_counter() - began, time.process_time() - build_cpu
         size_mb = db.stat().st_size / 1e6
-        with index.connect(db) as con:
-            con.execute("SET threads = 1")
+        with index.connect(db) as con, duckdb.connect(str(Path(tmp) / "baseline.duckdb")) as old:
+            for connection in (con, old):
+                connection.execute(f"SET threads = {threads}")
             stored = index.index_tree(con)
-            found = motion_ids(con, QUERY, stored)  # warm-up, and the check
-            times = []
+            baseline_table(old, db, stored)
+            cases: dict[str, Callable[[], object]] = {
+                "motion_ids": lambda: motion_ids(con, QUERY, stored),
+                "matching set": lambda: matching_keys(con, compile_query(QUERY, stored)),
+                "baseline motion_ids": lambda: baseline_query(old, stored, ids=True),
+                "baseline matching set": lambda: baseline_query(old, stored, ids=False),
+            }
+            found = motion_ids(con, QUERY, stored)  # warm-up, and the checks
+            agree = (
+                found == baseline_query(old, stored, ids=True)
+                and len(matching_keys(con, compile_query(QUERY, stored))) == len(found)
+                and baseline_query(old, stored, ids=False) == len(found)
+            )
+            times: dict[str, list[tuple[float, float]]] = {name: [] for name in cases}
             for _ in range(args.runs):
-                began = time.perf_counter()
-                motion_ids(con, QUERY, stored)
-                times.append(1000 * (time.perf_counter() - began))
+                for name, run in cases.items():
+                    times[name].append(_timed(run))
     expected = brute_force(tree, keys)
     rows = int(np.count_nonzero(np.diff(keys, axis=1)) + len(keys))
-    p50 = statistics.median(times)
-    p95 = float(np.percentile(times, 95))
-    passed = p50 < TARGET_P50_MS
+    p50 = {name: statistics.median(w for w, _ in t) for name, t in times.items()}
+    p95 = {name: float(np.percentile([w for w, _ in t], 95)) for name, t in times.items()}
+    cpu = {name: statistics.median(c for _, c in t) for name, t in times.items()}
+    correct = agree and len(found) == expected and found == sorted(found)
+    passed = p50["motion_ids"] < TARGET_P50_MS
     lines = [
         "# Query benchmark",
         "",
         f"- {args.motions:,} synthetic motions × {args.tags} tags ({args.motions * args.tags:,} "
         f"drawn, {rows:,} motion_tags rows) from the {len(tree)}-node tree, seed {SEED}; "
-        f"{pinning}; DuckDB 1 thread",
+        f"{pinning}; DuckDB {threads} thread{'s' if threads != 1 else ''} "
+        "(the CPUs the process may use)",
         "- load average " + " / ".join(f"{v:.1f}" for v in os.getloadavg()) + " (1 / 5 / 15 min)",
-        f"- query: `{QUERY}` → {len(found):,} motions (NumPy brute force: {expected:,}: "
-        + ("equal" if len(found) == expected else "DIFFERENT")
-        + ")",
+        f"- query: `{QUERY}` → {len(found):,} motions (NumPy brute force: {expected:,}; "
+        "new, baseline and brute force " + ("agree" if correct else "DIFFER") + ")",
         "",
         "| figure | value |",
         "|---|--:|",
         f"| writing the Parquet tables (s) | {written:.1f} |",
         f"| index build (s) | {build_s:.1f} |",
+        f"| index build, process CPU (s) | {build_cpu:.1f} |",
         f"| index size (MB) | {size_mb:.0f} |",
-        f"| query latency p50 (ms, {args.runs} runs) | {p50:.1f} |",
-        f"| query latency p95 (ms) | {p95:.1f} |",
         "",
-        f"Target p50 < {TARGET_P50_MS:g} ms: {'PASS' if passed else 'MISS'} ({p50:.1f} ms)",
+        f"| query ({args.runs} runs each, interleaved) | p50 ms | p95 ms | CPU p50 ms "
+        "| baseline / new (p50) |",
+        "|---|--:|--:|--:|--:|",
+    ]
+    for name in cases:
+        base = f"baseline {name}"
+        ratio = f"{p50[base] / p50[name]:.1f}×" if base in p50 else ""
+        lines.append(f"| {name} | {p50[name]:.1f} | {p95[name]:.1f} | {cpu[name]:.1f} | {ratio} |")
+    lines += [
+        "",
+        f"Target p50 < {TARGET_P50_MS:g} ms (motion_ids): {'PASS' if passed else 'MISS'} "
+        f"({p50['motion_ids']:.1f} ms wall, {cpu['motion_ids']:.1f} ms CPU)",
     ]
     text = "\n".join(lines)
     print(text, flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text + "\n", encoding="utf-8")
-    if len(found) != expected:
+    if not correct:
         return 1
     return 1 if args.strict and not passed else 0

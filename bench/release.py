@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from motiondb.paths import PROJECT_ROOT
-from motiondb.release import check_private, plan_release, write_release
+from motiondb.release import DEFAULT_PART_MAX_MB, check_private, plan_release, write_release
 from motiondb.verify import verify_path
 
 T = TypeVar("T")
@@ -44,7 +44,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     )
     parser.add_argument("--results", type=Path, default=PROJECT_ROOT / "results")
     parser.add_argument("--raw", type=Path, help="raw dataset (default: <results>/sample)")
-    parser.add_argument("--part-max-mb", type=float, default=2000.0)
+    parser.add_argument("--part-max-mb", type=float, default=DEFAULT_PART_MAX_MB)
     parser.add_argument("--out", type=Path,
                         default=PROJECT_ROOT / "results" / "bench" / "release.md")
     args = parser.parse_args(list(argv))

@@ -22,6 +22,16 @@ ik:
   object_max_gap_s: 0.1
   joint_set: markers
   marker_weights: {}
+# Web videos (rules/video.smk, motiondb/webvideo.py, motiondb/anonymise.py): longest side of
+# the transcode (px), thumbnails in the strip; face detection on frames scaled to a short side of
+# detect_short_side_px, on every detect_every-th frame; cascade_dir: folder of OpenCV's
+# haarcascade_*.xml files (empty: the opencv-python wheel's or Debian opencv-data's).
+video:
+  max_size_px: 1280
+  thumbnails: 8
+  detect_short_side_px: 360
+  detect_every: 3
+  cascade_dir: ""
 # Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
 # YYYY-MM-DD (empty: the latest motion date). Version, name and license come from dataset.yaml.

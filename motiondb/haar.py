@@ -130,7 +130,7 @@ def load_cascade(path: str | Path) -> Cascade:
 
 
 @numba.njit(cache=True, nogil=True)
-def _scan(  # noqa: PLR0913 - the cascade's arrays, flat for numba
+def _scan(
     integral, squares, window_w, window_h, step,
     stage_first, stage_threshold, tree_first_node, tree_first_leaf,
     node_children, node_feature, node_threshold, leaves, feature_first, rects, rect_weight,
@@ -209,7 +209,7 @@ def detect(
             break
         if box_w >= min_size:
             size = (round(cols / factor), round(rows / factor))
-            level = gray if factor == 1.0 else cv2.resize(gray, size, interpolation=cv2.INTER_LINEAR)
+            level = gray if factor == 1.0 else cv2.resize(gray, size, interpolation=cv2.INTER_AREA)
             integral, squares = cv2.integral2(level, sdepth=cv2.CV_64F, sqdepth=cv2.CV_64F)
             corners = _scan(
                 integral, squares, width, height, 2 if factor < 2 else 1,

@@ -40,7 +40,7 @@ class IKOptions:
     max_iterations: int = 30
     regularisation: float = 1e-6  # m² per rad²: pulls joints that markers cannot see to zero
     step_tolerance: float = 1e-5
-    cost_tolerance: float = 1e-3
+    cost_tolerance: float = 1e-4
     min_markers_fraction: float = 0.5
     reinit_gap_s: float = 0.25
     subplex_max_evaluations: int = 20000

@@ -12,9 +12,13 @@ tree. It holds
   depth, description, synonyms, kit_id, last_key: the node's subtree is the keys
   ``node_key..last_key``) and ``tree_closure(ancestor, descendant, depth)``;
 - the search tables the query compiler (:mod:`motiondb.query`) reads: ``search_motions`` (one
-  row per motion: ``motion_key``, the motion facets, and ``tag_bits_<w>`` UBIGINT columns where
-  bit ``k % 64`` of column ``k // 64`` is set when the motion is tagged with node ``k`` or a node
-  below it), ``search_subjects``, ``search_objects``, ``search_tag_paths``;
+  row per motion: ``motion_key``, its rank by id, and the other motion facets),
+  ``search_subjects`` and ``search_objects`` (subject and object facets by ``motion_key``),
+  ``search_pages`` (a row per page of :data:`~motiondb.query.PAGE_BITS` motion keys, with
+  ``BIT`` strings of a bit per motion: ``all_bits`` set for every motion, ``no_bits`` for none,
+  ``has_video``, ``has_force``, ``has_imu``, and ``tag_<n>`` for the motions tagged with the
+  tree's node ``n`` or a node below it) and ``search_rows`` (the ``motions`` rows by
+  ``motion_key`` with the full paths of their own tags as ``tags``);
 - macros ``motions_under(term)`` (motion ids tagged at or below the node with this full path or
   id) and ``subtree(term)`` (the node ids of that subtree);
 - ``index_info(key, value)``: format, version, whether facets are available.
@@ -35,7 +39,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
-from motiondb.query import BITS_PER_WORD
+from motiondb.query import FACETS, PAGE_BITS
 from motiondb.tables import TABLES
 from motiondb.taxonomy import Node, TaxonomyError, Tree
 
@@ -53,7 +57,7 @@ __all__ = [
 ]
 
 FORMAT = "motiondb-index"
-VERSION = 1
+VERSION = 2
 DEFAULT_INDEX = Path("results") / "index" / "motiondb.duckdb"
 PER_FRAME_KEYS = frozenset({"frame", "sample"})
 """A table whose primary key has one of these columns is per frame or sample: large."""
@@ -70,6 +74,8 @@ SEARCH_INPUTS = (
     "subjects",
 )
 """Tables the search tables are made from (required to build an index)."""
+HAS = FACETS["has"].choices
+"""The ``has:`` facet's values, each a ``has_<value>`` column of motions and of search_pages."""
 
 
 def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -> None:
@@ -95,7 +101,7 @@ def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -
                 _add_table(con, name, Path(tables[name]), out.parent)
             _add_tree(con, tree)
             _check_tags(con, tree, Path(tables["motion_tags"]))
-            _add_search(con, tree, facets=True)
+            _add_search(con, facets=True)
             con.execute("CHECKPOINT")
         finally:
             con.close()
@@ -242,7 +248,7 @@ def annotations_database(
         con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM _arrow')
         con.unregister("_arrow")
     _add_tree(con, tree)
-    _add_search(con, tree, facets=False)
+    _add_search(con, facets=False)
     return con
 
 
@@ -355,25 +361,28 @@ def _number(column: str) -> str:
     return f"CASE WHEN isnan({column}) THEN NULL ELSE {column} END"
 
 
-def _add_search(con: duckdb.DuckDBPyConnection, tree: Tree, *, facets: bool) -> None:
-    """search_motions, search_subjects, search_objects, search_tag_paths, index_info."""
-    words = max(1, -(-len(tree) // BITS_PER_WORD))
-    bit_columns = ",\n".join(
-        f"coalesce(bit_or(1::UBIGINT << (a.node_key % {BITS_PER_WORD})) "
-        f"FILTER (WHERE a.node_key // {BITS_PER_WORD} = {w}), 0)::UBIGINT AS tag_bits_{w}"
-        for w in range(words)
-    )
-    con.execute(f"""
-        CREATE TEMP TABLE _bits AS
-        SELECT t.motion_id, {bit_columns}
-        FROM motion_tags AS t
-        JOIN tree_closure AS c ON c.descendant = t.node_id
-        JOIN tree_nodes AS a ON a.node_id = c.ancestor
-        GROUP BY t.motion_id
+def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
+    """search_rows, search_motions, search_pages, search_subjects, search_objects, index_info."""
+    con.execute("""
+        CREATE TEMP TABLE _keyed AS
+        SELECT (row_number() OVER (ORDER BY motion_id) - 1)::INTEGER AS motion_key, *
+        FROM motions
     """)
-    selected_bits = ", ".join(
-        f"coalesce(b.tag_bits_{w}, 0)::UBIGINT AS tag_bits_{w}" for w in range(words)
-    )
+    con.execute("""
+        CREATE TEMP TABLE _tagged AS
+        SELECT m.motion_key, n.node_key, n.path
+        FROM motion_tags AS t
+        JOIN _keyed AS m ON m.motion_id = t.motion_id
+        JOIN tree_nodes AS n ON n.node_id = t.node_id
+    """)
+    con.execute("""
+        CREATE TABLE search_rows AS
+        SELECT m.*, coalesce(p.tags, []::VARCHAR[]) AS tags
+        FROM _keyed AS m LEFT JOIN (
+            SELECT motion_key, list(path ORDER BY path) AS tags FROM _tagged GROUP BY motion_key
+        ) AS p ON p.motion_key = m.motion_key
+        ORDER BY m.motion_key
+    """)
     con.execute(f"""
         CREATE TABLE search_motions AS
         WITH fit AS (
@@ -382,20 +391,46 @@ def _add_search(con: duckdb.DuckDBPyConnection, tree: Tree, *, facets: bool) -> 
                         ELSE max(mean_error_m) END AS fit_error_m
             FROM fit_summary GROUP BY motion_id
         )
-        SELECT (row_number() OVER (ORDER BY mo.motion_id) - 1)::INTEGER AS motion_key,
-               mo.motion_id, {_number("mo.duration_s")} AS duration_s,
-               mo.has_video, mo.has_force, mo.has_imu, mo.n_subjects,
-               mo.institution_id, i.name AS institution_name,
-               mo.project_id, p.name AS project_name,
-               f.fit_error_m, {selected_bits}
-        FROM motions AS mo
+        SELECT mo.motion_key, mo.motion_id, {_number("mo.duration_s")} AS duration_s,
+               mo.n_subjects, mo.institution_id, i.name AS institution_name,
+               mo.project_id, p.name AS project_name, f.fit_error_m
+        FROM _keyed AS mo
         LEFT JOIN institutions AS i ON i.institution_id = mo.institution_id
         LEFT JOIN projects AS p ON p.project_id = mo.project_id
         LEFT JOIN fit AS f ON f.motion_id = mo.motion_id
-        LEFT JOIN _bits AS b ON b.motion_id = mo.motion_id
-        ORDER BY motion_key
+        ORDER BY mo.motion_key
     """)
-    con.execute("DROP TABLE _bits")
+    page = f"(m.motion_key // {PAGE_BITS})::INTEGER"
+    bits = f"bitstring_agg((m.motion_key % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1})"
+    con.execute(f"""
+        CREATE TEMP TABLE _tag_pages AS
+        SELECT c.node_key, {page} AS page, {bits} AS bits
+        FROM _tagged AS m JOIN (
+            SELECT a.node_key, d.node_key AS descendant FROM tree_closure
+            JOIN tree_nodes AS a ON a.node_id = ancestor
+            JOIN tree_nodes AS d ON d.node_id = descendant
+        ) AS c ON c.descendant = m.node_key
+        GROUP BY c.node_key, page
+    """)
+    nodes = range(con.execute("SELECT count(*) FROM tree_nodes").fetchone()[0])
+    tags = ", ".join(f'coalesce(t."{n}", u.no_bits) AS tag_{n}' for n in nodes)
+    con.execute(f"""
+        CREATE TABLE search_pages AS
+        WITH u AS (
+            SELECT {page} AS page, {bits} AS all_bits, bitstring('0', {PAGE_BITS}) AS no_bits,
+                   {", ".join(f"{bits} FILTER (WHERE m.has_{h}) AS has_{h}" for h in HAS)}
+            FROM _keyed AS m GROUP BY page
+        )
+        SELECT u.page, u.all_bits, u.no_bits,
+               {", ".join(f"coalesce(u.has_{h}, u.no_bits) AS has_{h}" for h in HAS)}, {tags}
+        FROM u LEFT JOIN (
+            PIVOT _tag_pages ON node_key IN ({", ".join(map(str, nodes))})
+            USING any_value(bits) GROUP BY page
+        ) AS t ON t.page = u.page
+        ORDER BY u.page
+    """)
+    for temporary in ("_tag_pages", "_tagged", "_keyed"):
+        con.execute(f"DROP TABLE {temporary}")
     con.execute(f"""
         CREATE TABLE search_subjects AS
         SELECT m.motion_key, s.subject_id, s.sex, {_number("s.age_years")} AS age_years,
@@ -413,12 +448,6 @@ def _add_search(con: duckdb.DuckDBPyConnection, tree: Tree, *, facets: bool) -> 
         LEFT JOIN objects AS o ON o.object_id = mo.object_id
         ORDER BY m.motion_key, mo.object_id
     """)
-    con.execute("""
-        CREATE TABLE search_tag_paths AS
-        SELECT t.motion_id, list(n.path ORDER BY n.path) AS tags
-        FROM motion_tags AS t JOIN tree_nodes AS n ON n.node_id = t.node_id
-        GROUP BY t.motion_id ORDER BY t.motion_id
-    """)
     con.execute("CREATE TABLE index_info (key VARCHAR, value VARCHAR)")
     con.executemany(
         "INSERT INTO index_info VALUES (?, ?)",
@@ -426,6 +455,6 @@ def _add_search(con: duckdb.DuckDBPyConnection, tree: Tree, *, facets: bool) -> 
             ["format", FORMAT],
             ["version", str(VERSION)],
             ["facets", str(facets).lower()],
-            ["tag_bit_words", str(words)],
+            ["page_bits", str(PAGE_BITS)],
         ],
     )

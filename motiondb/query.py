@@ -72,21 +72,33 @@ points) of the offending token in the query, its ``length``, and for tags the ``
 or ``suggestions`` of the tree; the message shows the query with the token underlined.
 
 Compilation. :func:`compile_query` turns a query into one parameterised DuckDB statement over
-the index's search tables (:mod:`motiondb.index`): ``SELECT m.motion_id FROM search_motions m
-WHERE <condition> ORDER BY m.motion_key``. Every value from the query is a bound ``?``
-parameter; only the tree's own structure (which bit column a node lives in) shapes the SQL
-text. A tag is a bit test on the motion's tag closure bits, a facet a predicate that is never
-NULL, and AND/OR/NOT map to the SQL operators, so the result is exactly the set algebra above.
+the index's search tables (:mod:`motiondb.index`). Motions are numbered by ``motion_key`` (their
+rank by id) and cut into pages of :data:`PAGE_BITS`: ``search_pages`` has a row per page, and a
+set of motions is a bitmap per page, a DuckDB ``BIT`` string whose bit ``k % PAGE_BITS`` on page
+``k // PAGE_BITS`` stands for motion ``k``. A tag is the page's column ``tag_<n>`` for the node
+at position ``n`` of the tree (the motions tagged with the node or a node below it, computed
+when the index is built), ``has:`` its column ``has_<value>``; any other facet is aggregated
+with ``bitstring_agg`` from the rows of its search table that its predicate selects, and joined
+by page. AND, OR and NOT are ``&``, ``|`` and ``~`` (masked with the page's ``all_bits``), so
+``SELECT u.page, <bits> FROM search_pages u ... ORDER BY u.page`` is exactly the set algebra
+above, a page at a time. :func:`motion_ids` and :func:`search` expand the bits into motion keys
+and fetch only the matching rows. Every value from the query is a bound ``?`` parameter; only
+the tree's own structure (which column a node's bitmap is in) and constants of the index layout
+shape the SQL text.
 """
 
 from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyarrow as pa
 
 from motiondb.errors import InputError
 from motiondb.taxonomy import TaxonomyError, Tree
@@ -107,14 +119,15 @@ __all__ = [
     "Tag",
     "Token",
     "compile_query",
+    "matching_keys",
     "motion_ids",
     "parse",
     "search",
     "tokenize",
 ]
 
-BITS_PER_WORD = 64
-"""Tag closure bits per ``tag_bits_<w>`` column of ``search_motions`` (UBIGINT)."""
+PAGE_BITS = 16384
+"""Motions per page of the search bitmaps (2 KiB ``BIT`` strings, stored inline by DuckDB)."""
 
 KEYWORDS = ("AND", "OR", "NOT")
 _OPERATORS = ("<=", ">=", "<", ">", "=", ":")
@@ -470,7 +483,12 @@ class _Parser:
 
 @dataclass(frozen=True)
 class CompiledQuery:
-    """Parameterised SQL selecting ``motion_id`` (ordered), its parameters and the parse tree."""
+    """Parameterised SQL of a query's matches as bitmap pages, its parameters and parse tree.
+
+    The statement yields ``(page, bits)`` for every page of ``search_pages`` in order: bit ``i``
+    of ``bits`` (a ``BIT`` string of :data:`PAGE_BITS`) is set when the motion with
+    ``motion_key = page * PAGE_BITS + i`` matches.
+    """
 
     sql: str
     params: tuple[Any, ...]
@@ -480,63 +498,118 @@ class CompiledQuery:
 def compile_query(query: str, tree: Tree, *, facets: bool = True) -> CompiledQuery:
     """Parse ``query`` and compile it to one DuckDB statement over the search tables.
 
-    Tag bits are numbered by the node's position in ``tree.nodes``: compile with the tree the
-    index was built from (:func:`motiondb.index.index_tree`).
+    A tag's column is numbered by the node's position in ``tree.nodes``: compile with the tree
+    the index was built from (:func:`motiondb.index.index_tree`).
     """
     expr = parse(query, tree, facets=facets)
-    keys = {node.id: k for k, node in enumerate(tree.nodes)}
-    params: list[Any] = []
-    condition = _sql(expr, keys, params)
-    sql = f"SELECT m.motion_id FROM search_motions AS m\nWHERE {condition}\nORDER BY m.motion_key"
-    return CompiledQuery(sql, tuple(params), expr)
+    terms = _Terms({node.id: k for k, node in enumerate(tree.nodes)})
+    bits = terms.bits(expr)
+    joins = "".join(
+        f"\nLEFT JOIN ({sql}) AS {alias} ON {alias}.page = u.page" for alias, sql in terms.joins
+    )
+    sql = f"SELECT u.page, {bits} AS bits\nFROM search_pages AS u{joins}\nORDER BY u.page"
+    return CompiledQuery(sql, tuple(terms.params), expr)
 
 
-def _sql(expr: Expr, keys: dict[str, int], params: list[Any]) -> str:
-    if isinstance(expr, Tag):
-        word, bit = divmod(keys[expr.node_id], BITS_PER_WORD)
-        params.append(1 << bit)
-        return f"(m.tag_bits_{word} & ?::UBIGINT) <> 0"
-    if isinstance(expr, Facet):
-        return _facet_sql(expr, params)
-    if isinstance(expr, Not):
-        return f"NOT ({_sql(expr.operand, keys, params)})"
-    joiner = " AND " if isinstance(expr, And) else " OR "
-    return "(" + joiner.join(_sql(e, keys, params) for e in expr.operands) + ")"
+@dataclass
+class _Terms:
+    """Bitmap SQL of a query's leaves: tags as columns of ``search_pages u``, facets as joined
+    subqueries ``f0``, ``f1``, ... (one per distinct facet) with their parameters in order."""
+
+    keys: dict[str, int]
+    joins: list[tuple[str, str]] = field(default_factory=list)
+    params: list[Any] = field(default_factory=list)
+    aliases: dict[Facet, str] = field(default_factory=dict)
+
+    def bits(self, expr: Expr) -> str:
+        if isinstance(expr, Tag):
+            return f"u.tag_{self.keys[expr.node_id]}"
+        if isinstance(expr, Facet) and expr.name == "has":
+            return f"u.has_{expr.values[0]}"  # a choice of FACETS, not the query's text
+        if isinstance(expr, Facet):
+            return f"coalesce({self.alias(expr)}.bits, u.no_bits)"
+        if isinstance(expr, Not):
+            return f"(u.all_bits & ~{self.bits(expr.operand)})"
+        joiner = " & " if isinstance(expr, And) else " | "
+        return "(" + joiner.join(self.bits(e) for e in expr.operands) + ")"
+
+    def alias(self, facet: Facet) -> str:
+        key = replace(facet, position=0)
+        if key not in self.aliases:
+            sql, params = _facet_sql(facet)
+            self.aliases[key] = f"f{len(self.joins)}"
+            self.joins.append((self.aliases[key], sql))
+            self.params.extend(params)
+        return self.aliases[key]
 
 
-def _facet_sql(facet: Facet, params: list[Any]) -> str:
+def _facet_sql(facet: Facet) -> tuple[str, list[Any]]:
+    """The bitmap pages of the motions a facet selects, and the statement's parameters."""
     spec = FACETS[facet.name]
     alias = {"motion": "m", "subject": "s", "object": "o"}[spec.scope]
-    if facet.name == "has":
-        predicate = f"coalesce(m.has_{facet.values[0]}, false)"
-    elif facet.operator == "any":
+    table = {"motion": "search_motions", "subject": "search_subjects", "object": "search_objects"}
+    params: list[Any] = []
+    if facet.operator == "any":
         predicate = "true"
     elif spec.kind == "number":
         column = f"{alias}.{spec.columns[0]}"
-        if facet.operator == "between":
-            predicate = f"coalesce({column} BETWEEN ? AND ?, false)"
-        else:
-            predicate = f"coalesce({column} {facet.operator} ?, false)"
+        between = facet.operator == "between"
+        predicate = f"{column} BETWEEN ? AND ?" if between else f"{column} {facet.operator} ?"
         params.extend(facet.values)
     else:
-        tests = [f"lower({alias}.{c}) = lower(?)" for c in spec.columns]
-        predicate = f"coalesce({' OR '.join(tests)}, false)"
+        predicate = " OR ".join(f"lower({alias}.{c}) = lower(?)" for c in spec.columns)
         params.extend(facet.values * len(spec.columns))
-    if spec.scope == "motion":
-        return predicate
-    table = {"subject": "search_subjects", "object": "search_objects"}[spec.scope]
-    return f"m.motion_key IN (SELECT {alias}.motion_key FROM {table} AS {alias} WHERE {predicate})"
+    key = f"{alias}.motion_key"
+    sql = (
+        f"SELECT {key} // {PAGE_BITS} AS page, "
+        f"bitstring_agg(({key} % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1}) AS bits "
+        f"FROM {table[spec.scope]} AS {alias} WHERE {predicate} GROUP BY page"
+    )
+    return sql, params
 
 
 # --- running ------------------------------------------------------------------------------------
+
+
+_HITS = "_motiondb_hits"
+"""Name under which the matching motion keys are registered on the connection."""
+
+
+def matching_keys(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> np.ndarray:
+    """The ``motion_key`` values (ascending, int32) of the motions a compiled query matches."""
+    rows = con.execute(compiled.sql, compiled.params).fetchall()
+    if not rows:
+        return np.zeros(0, np.int32)
+    flags = np.frombuffer("".join(bits for _, bits in rows).encode("ascii"), np.uint8)
+    row, bit = np.divmod(np.flatnonzero(flags == ord("1")), PAGE_BITS)
+    pages = np.array([page for page, _ in rows], np.int64)
+    return (pages[row] * PAGE_BITS + bit).astype(np.int32)
+
+
+@contextmanager
+def _registered(con: duckdb.DuckDBPyConnection, keys: np.ndarray) -> Iterator[None]:
+    """The keys as the table ``_motiondb_hits(motion_key)`` on ``con`` while in the block."""
+    con.register(_HITS, pa.table({"motion_key": pa.array(keys, pa.int32())}))
+    try:
+        yield
+    finally:
+        con.unregister(_HITS)
 
 
 def motion_ids(
     con: duckdb.DuckDBPyConnection, query: str, tree: Tree, *, facets: bool = True
 ) -> list[str]:
     """Ids of the motions matching ``query`` (sorted), on an open index connection."""
-    compiled = compile_query(query, tree, facets=facets)
-    return [row[0] for row in con.execute(compiled.sql, compiled.params).fetchall()]
+    keys = matching_keys(con, compile_query(query, tree, facets=facets))
+    with _registered(con, keys):
+        hits = con.sql(
+            f"SELECT m.motion_key, m.motion_id FROM search_motions AS m SEMI JOIN {_HITS} AS h "
+            "ON h.motion_key = m.motion_key"
+        ).to_arrow_table()
+    found, ids = hits.column("motion_key").to_numpy(), hits.column("motion_id")
+    if np.any(found[1:] < found[:-1]):  # a join keeps no order; sorting here beats ORDER BY
+        ids = ids.take(np.argsort(found, kind="stable"))
+    return ids.to_pylist()
 
 
 def search(
@@ -554,12 +627,9 @@ def search(
         with index.connect(db) as con:
             return search(con, query, tree=tree)
     tree = tree if tree is not None else index.index_tree(db)
-    compiled = compile_query(query, tree, facets=index.has_facets(db))
-    sql = (
-        f"WITH hits AS ({compiled.sql})\n"
-        "SELECT mo.*, coalesce(tp.tags, []::VARCHAR[]) AS tags\n"
-        "FROM motions AS mo SEMI JOIN hits ON hits.motion_id = mo.motion_id\n"
-        "LEFT JOIN search_tag_paths AS tp ON tp.motion_id = mo.motion_id\n"
-        "ORDER BY mo.motion_id"
-    )
-    return db.execute(sql, compiled.params).df()
+    keys = matching_keys(db, compile_query(query, tree, facets=index.has_facets(db)))
+    with _registered(db, keys):
+        return db.sql(
+            f"SELECT r.* EXCLUDE (motion_key) FROM search_rows AS r SEMI JOIN {_HITS} AS h "
+            "ON h.motion_key = r.motion_key ORDER BY r.motion_key"
+        ).df()

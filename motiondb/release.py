@@ -7,7 +7,7 @@ This layout is a stable interface (the site's downloads page reads ``release.jso
     <stem>-metadata.tar.gz   README.md, LICENSE, CITATION.cff, datapackage.json, croissant.json,
                              views.sql, taxonomy/, tables/<table>.parquet, manifests/metadata.json
     <stem>-data-<NN>.tar.gz  whole motions, in motion-id order: motions/<id>/motion.xml (MMM XML),
-                             motions/<id>/video/<stem>.mp4 (anonymised videos, where made; they
+                             motions/<id>/video/<name>.mp4 (anonymised videos, where made; they
                              replace the public raw videos), raw/motions/<id>/<file> (public raw
                              files, at the ``path`` of the files table), manifests/data-<NN>.json
     SHA256SUMS               "<sha256>  <archive file>" per archive, by file name (sha256sum -c)
@@ -41,7 +41,6 @@ import calendar
 import gzip
 import hashlib
 import io
-import json
 import os
 import re
 import tarfile
@@ -262,9 +261,9 @@ def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
     """Per motion ingested ok, in id order: its MMM XML and its public raw files.
 
     Raw files come from the files table (their sizes and checksums must still match it). When
-    the motion has a ``video/`` folder of anonymised videos, its raw videos are never shipped:
-    ``video/<stem>.mp4`` is, for each public raw video ``<stem>.<ext>``, in its place (videos
-    there made from non-public raw videos stay out).
+    the motion has a ``video/`` folder (rules/video.smk, motiondb.webvideo), its raw videos are
+    never shipped: for each public raw video ``<path>``, the anonymised ``video/<name>.mp4``
+    (``<name>``: ``<path>`` without suffix, '/' as '_') is, where it was made.
     """
     motions = _read_table(results, "motions")
     files = _read_table(results, "files").to_pylist()
@@ -285,7 +284,9 @@ def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
             if not (anonymised and row["kind"] == "video"):
                 members.append(_public_raw(row, raw))
                 continue
-            video = folder / "video" / f"{Path(row['path']).stem}.mp4"
+            relative = row["path"].removeprefix(f"raw/motions/{motion}/")
+            name = str(Path(relative).with_suffix("")).replace("/", "_")
+            video = folder / "video" / f"{name}.mp4"
             if video.is_file():
                 members.append(file_member(f"motions/{motion}/video/{video.name}", video))
         groups.append((motion, sorted(members, key=lambda m: m.path)))
@@ -542,13 +543,4 @@ def build_release(
     release = plan_release(results, raw, part_max_mb=part_max_mb, date=date)
     check_private(release, raw)
     return write_release(release, out, progress)
-
-
-def load_index(folder: str | Path) -> dict:
-    """A release folder's release.json."""
-    path = Path(folder) / "release.json"
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(path, f"unreadable release index: {exc}") from exc
 

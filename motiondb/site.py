@@ -192,12 +192,13 @@ def motion_charts(motion_dir: Path) -> list[str]:
         plates = {**plates, "plate": plates["plate"].astype(str)}
         charts.append(_long_chart(plates, "plate", "fz_n", [str(p) for p in names], 1.0,
                                   "Vertical ground reaction force per plate", "Fz (N)"))
-    analog = read_columns(motion_dir / "analog.parquet")
-    if analog is not None and len(analog["time_s"]):
-        forces = sorted({c for c, u in zip(analog["channel"], analog["unit"], strict=True)
-                         if u == "N"})
-        charts.append(_long_chart(analog, "channel", "value", forces, 1.0,
-                                  "Force sensor channels", "force (N)"))
+    sensors = read_columns(motion_dir / "force_sensors.parquet")
+    if sensors is not None and len(sensors["time_s"]):
+        for sensor, rows in _by_time(sensors, "sensor").items():
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"f{a}_n"]) for a in "xyz"],
+                title=f"External force sensor — {sensor}", x_label="time (s)",
+                y_label="force (N)"))
     imu = read_columns(motion_dir / "imu.parquet")
     if imu is not None and len(imu["time_s"]):
         for sensor, rows in _by_time(imu, "sensor").items():

@@ -127,7 +127,10 @@ def safe_extract(archive: str | Path, dest: str | Path) -> list[str]:
         dest.mkdir(parents=True, exist_ok=True)
         root = Path(os.path.realpath(dest))
         for member in members:
-            _unpack(tar, member, root, archive)
+            try:
+                _unpack(tar, member, root, archive)
+            except OSError as exc:
+                raise InputError(archive, f"member {member.name!r}: cannot unpack: {exc}") from exc
     return sorted(regular)
 
 
@@ -251,8 +254,11 @@ def check_descriptors(root: Path, report: Report) -> None:
         files = [d for d in document.get("distribution", []) if d.get("@type") == "cr:FileObject"]
         for item in files:
             path = root / item.get("contentUrl", "")
-            size = int(str(item.get("contentSize", "-1 B")).split()[0])
-            _check_file(path, size, item.get("sha256"), croissant.name, report)
+            size = str(item.get("contentSize", "")).removesuffix(" B")
+            if not size.isdigit():
+                report.problems.append(f"{croissant}: {path.name}: contentSize is not '<n> B'")
+                continue
+            _check_file(path, int(size), item.get("sha256"), croissant.name, report)
         report.checked.append(f"{croissant.name}: {len(files)} files")
 
 

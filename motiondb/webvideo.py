@@ -263,3 +263,80 @@ def process_video(
 
 def _count(boxes: Sequence[Sequence[anonymise.Box]]) -> int:
     return sum(len(b) for b in boxes)
+
+
+def _row(motion_id: str, file: dict) -> dict:
+    return {
+        "motion_id": motion_id,
+        "video": video_name(file["path"]),
+        "source": f"raw/motions/{motion_id}/{file['path']}",
+        "camera": file.get("camera"),
+        "visibility": file["visibility"],
+        "sync_offset_s": file.get("sync_offset_s"),
+        "status": "failed",
+    }
+
+
+def motion_videos(
+    raw_root: str | Path,
+    summary: dict,
+    out_dir: str | Path,
+    detector: anonymise.FaceDetector | anonymise.DetectorUnavailable,
+    settings: WebSettings,
+) -> list[dict]:
+    """Process every video of one ingested motion into out_dir (``<results>/motions/<id>/
+    video``); rows of the videos table, in path order. A video that fails gets a row with its
+    error and no outputs; the others are unaffected. Without a detector nothing is written."""
+    out_dir = Path(out_dir)
+    motion_id = summary["motion_id"]
+    files = sorted(
+        (f for f in (summary.get("spec") or {}).get("files", []) if f["kind"] == "video"),
+        key=lambda f: f["path"],
+    )
+    names = [video_name(f["path"]) for f in files]
+    rows = []
+    for file, name in zip(files, names, strict=True):
+        row = _row(motion_id, file)
+        source = Path(raw_root) / "motions" / motion_id / file["path"]
+        if summary["status"] != "ok":
+            row["error"] = f"motion not ingested: {summary.get('error')}"
+        elif names.count(name) > 1:
+            row["error"] = f"{source}: another video of the motion has the output name {name}"
+        elif isinstance(detector, anonymise.DetectorUnavailable):
+            row["error"] = str(detector)
+        else:
+            try:
+                made = process_video(source, out_dir, name, file["visibility"] == "public",
+                                     detector, settings)
+            except (InputError, av.FFmpegError) as exc:
+                row["error"] = str(exc)
+            else:
+                row.update(_published(made, out_dir, motion_id))
+        rows.append(row)
+    return rows
+
+
+def _published(made: WebVideo, out_dir: Path, motion_id: str) -> dict:
+    mp4 = out_dir / made.anonymised
+    where = f"motions/{motion_id}/video/"
+    return {
+        "status": "ok",
+        "path": where + made.anonymised if made.published else None,
+        "poster": where + made.poster if made.published else None,
+        "thumbs": where + made.thumbs if made.published else None,
+        "codec": "h264",
+        "fps": made.fps,
+        "frames": made.frames,
+        "width_px": made.width,
+        "height_px": made.height,
+        "duration_s": made.frames / made.fps,
+        "bytes": mp4.stat().st_size,
+        "sha256": sha256(mp4),
+        "detector": made.detector,
+        "frames_analysed": made.frames_analysed,
+        "frames_with_faces": made.frames_with_faces,
+        "frames_blurred": made.frames_blurred,
+        "fraction_blurred": made.frames_blurred / made.frames if made.frames else None,
+        "boxes_added": made.boxes_added,
+        "boxes_removed": made.boxes_removed,
+    }

@@ -69,6 +69,18 @@ def subject_and_object_files(wildcards):
     return [] if spec is None else _entity_files(spec)
 
 
+def video_inputs(wildcards):
+    """A motion's raw videos and their manual blur override files (those that exist)."""
+    spec = _motion_spec(wildcards.motion) or {}
+    try:
+        paths = [raw("motions", wildcards.motion, f["path"])
+                 for f in spec.get("files", []) if f.get("kind") == "video"]
+    except (KeyError, TypeError, AttributeError):
+        paths = []
+    overrides = [os.path.splitext(p)[0] + ".blur.yaml" for p in paths]
+    return [p for p in paths + overrides if os.path.exists(p)]
+
+
 INGESTED = (
     "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
 )
@@ -77,7 +89,8 @@ RECONSTRUCTED = (
     "subject_calibration",
 )
 ANALYSED = ("com", "angular_momentum", "contacts", "support_poses")
-PER_MOTION = INGESTED + RECONSTRUCTED + ANALYSED
+VIDEO = ("videos",)
+PER_MOTION = INGESTED + RECONSTRUCTED + ANALYSED + VIDEO
 TABLES = (
     "institutions", "projects", "subjects", "anthropometrics", "objects", "object_markers",
     "motions", "motion_subjects", "motion_objects", "motion_tags", "files", *PER_MOTION,
@@ -117,4 +130,5 @@ def all_outputs(wildcards):
         results("index", "motiondb.duckdb"),
         *[results("motions", m, "motion.xml") for m in motion_ids()],
         results("site", "index.html"),
+        *[results("motions", m, "video") for m in motion_ids()],
     ]

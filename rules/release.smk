@@ -16,7 +16,7 @@ rule release:
             for m in motion_ids()
             for f in motion_inputs(SimpleNamespace(motion=m)).get("files", [])
         }),
-        videos=sorted(glob.glob(results("motions", "*", "video", "*.mp4"))),
+        videos=lambda w: [results("motions", m, "video") for m in motion_ids()],
         metadata=metadata_files,
         taxonomy=sorted(glob.glob("taxonomy/*")),
         templates=sorted(glob.glob("config/release/*")),

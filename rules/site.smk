@@ -4,7 +4,8 @@ import glob
 
 
 SITE_PER_MOTION = (
-    "ingest.json", "markers.parquet", "analog.parquet", "force_plates.parquet", "imu.parquet",
+    "ingest.json", "markers.parquet", "force_plates.parquet", "force_sensors.parquet",
+    "imu.parquet",
     "root_poses.parquet", "joint_angles.parquet", "fit_frames.parquet", "object_poses.parquet",
     *(f"{name}.parquet" for name in ANALYSED),
 )

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import random
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from motiondb import index
 from motiondb.cli import main
 from motiondb.query import (
+    PAGE_BITS,
     And,
     Facet,
     Not,
@@ -19,6 +21,7 @@ from motiondb.query import (
     QueryError,
     Tag,
     compile_query,
+    matching_keys,
     motion_ids,
     parse,
     tokenize,
@@ -125,6 +128,37 @@ def test_user_text_only_in_parameters(tree) -> None:
     assert hostile not in compiled.sql and "x'" not in compiled.sql
     assert hostile in compiled.params
     assert compiled.sql.count("?") == len(compiled.params)
+
+
+def test_queries_across_pages_equal_brute_force(tree) -> None:
+    """Three bitmap pages, the last one partial: every page and NOT's mask against Python sets."""
+    rng = random.Random(5)
+    nodes = [node.id for node in tree.nodes]
+    motions = [f"m{i:05d}" for i in range(2 * PAGE_BITS + 123)]
+    pairs = [(m, n) for m in motions for n in rng.sample(nodes, rng.randint(0, 3))]
+    con = index.annotations_database(tree, pairs + [(m, "") for m in motions])
+    tagged = {m: set() for m in motions}
+    for motion, node in pairs:
+        tagged[motion].add(node)
+
+    def under(term: str) -> set[str]:
+        subtree = set(tree.descendants(tree.resolve(term)))
+        return {m for m, own in tagged.items() if own & subtree}
+
+    everything, key = set(motions), {m: k for k, m in enumerate(motions)}
+    cases = {
+        "bipedal AND NOT (walk OR slow)": under("bipedal") - under("walk") - under("slow"),
+        "NOT modalities OR sport/kick": (everything - under("modalities")) | under("kick"),
+        "NOT NOT motion": under("motion"),
+    }
+    for text, want in cases.items():
+        assert motion_ids(con, text, tree, facets=False) == sorted(want), text
+        keys = matching_keys(con, compile_query(text, tree, facets=False))
+        assert keys.tolist() == sorted(key[m] for m in want), text
+    assert len(motion_ids(con, "NOT (motion OR modalities OR voice)", tree)) == sum(
+        not own for own in tagged.values()
+    )
+    con.close()
 
 
 # --- real KIT-ML annotations against brute force ------------------------------------------------

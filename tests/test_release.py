@@ -17,6 +17,7 @@ import duckdb
 import frictionless
 import mlcroissant as mlc
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -167,6 +168,12 @@ def test_manifests_and_layout(unpacked: Path, workflow_results: Path, release_di
         if expected:
             assert _sha(unpacked / row.path) == row.sha256
     assert not list(unpacked.glob("raw/subjects/*")) and not list(unpacked.rglob("motion.yaml"))
+    videos = workflow_results / "tables" / "videos.parquet"
+    published = pq.read_table(videos).to_pandas() if videos.exists() else pd.DataFrame()
+    for row in published[published.path.notna()].itertuples() if len(published) else ():
+        assert row.visibility == "public"
+        assert _sha(unpacked / row.path) == row.sha256 == _sha(workflow_results / row.path)
+    assert not list(unpacked.rglob("internal"))
 
 
 def _strings(path: Path) -> list[str]:
@@ -206,10 +213,11 @@ def test_release_guard_finds_private_values(workflow_results: Path, tmp_path: Pa
     values = private_values(workflow_results / "sample")
     assert ("s01", "private.name", "Alice Example") in values
     sink = pa.BufferOutputStream()
-    pq.write_table(pa.table({"comment": ["hello", "by CAROL EXAMPLE"]}), sink,
-                   compression="zstd")
+    comments = [f"walk {i} by CAROL EXAMPLE" for i in range(500)]
+    pq.write_table(pa.table({"comment": comments}), sink, compression="zstd",
+                   write_statistics=False)
     leaked = bytes_member("tables/motions.parquet", sink.getvalue().to_pybytes())
-    assert b"CAROL" not in leaked.data  # compressed: only a column scan finds it
+    assert b"carol" not in leaked.data.lower()  # compressed: only a column scan finds it
     assert find_private(leaked, values) == ("s03", "private.name")
     text = bytes_member("README.md", "contact bob@example.org")
     assert find_private(text, values) == ("s02", "private.email")
@@ -264,11 +272,11 @@ def test_croissant_validates_with_mlcroissant(unpacked: Path) -> None:
     document = json.loads(path.read_text())
     assert {r["@id"] for r in document["recordSet"]} == {
         p.stem for p in (unpacked / "tables").glob("*.parquet")}
-    del document["license"]
-    broken = unpacked.parent / "croissant_broken.json"
-    broken.write_text(json.dumps(document))
-    with pytest.raises(mlc.ValidationError):
-        mlc.Dataset(jsonld=str(broken))
+    unlicensed = {k: v for k, v in document.items() if k != "license"}
+    assert any("license" in w for w in mlc.Dataset(jsonld=unlicensed).metadata.ctx.issues.warnings)
+    document["recordSet"][0]["field"][0]["source"]["fileObject"]["@id"] = "tables/none.parquet"
+    with pytest.raises(mlc.ValidationError, match=r"none\.parquet"):
+        mlc.Dataset(jsonld=document)
 
 
 def test_views_sql_recreates_duckdb_views(unpacked: Path, monkeypatch) -> None:
@@ -441,7 +449,8 @@ def _write_rows(results: Path, name: str, rows: list[dict]) -> None:
 def test_anonymised_videos_replace_public_raw_videos(tmp_path: Path) -> None:
     raw, results = tmp_path / "raw", tmp_path / "results"
     listed = {"m1": [("m1.c3d", "c3d", "public"), ("m1_cam1.mp4", "video", "public"),
-                     ("m1_cam2.mp4", "video", "internal")],
+                     ("m1_cam2.mp4", "video", "internal"), ("cams/side.avi", "video", "public"),
+                     ("cams/top.mp4", "video", "public")],
               "m2": [("m2.c3d", "c3d", "public"), ("m2_cam1.mp4", "video", "public"),
                      ("m2_notes.txt", "other", "protected")],
               "m3": [("m3.c3d", "c3d", "public")]}
@@ -463,11 +472,12 @@ def test_anonymised_videos_replace_public_raw_videos(tmp_path: Path) -> None:
                                      for m in listed])
     videos = results / "motions" / "m1" / "video"
     videos.mkdir()
-    for name in ("m1_cam1.mp4", "m1_cam2.mp4"):
+    for name in ("m1_cam1.mp4", "m1_cam2.mp4", "cams_side.mp4"):  # top.mp4 failed: none
         (videos / name).write_bytes(b"blurred " + name.encode())
     groups = {m: [e.path for e in members] for m, members in motion_groups(results, raw)}
     assert groups == {
-        "m1": ["motions/m1/motion.xml", "motions/m1/video/m1_cam1.mp4", "raw/motions/m1/m1.c3d"],
+        "m1": ["motions/m1/motion.xml", "motions/m1/video/cams_side.mp4",
+               "motions/m1/video/m1_cam1.mp4", "raw/motions/m1/m1.c3d"],
         "m2": ["motions/m2/motion.xml", "raw/motions/m2/m2.c3d", "raw/motions/m2/m2_cam1.mp4"],
     }
     (raw / "motions" / "m2" / "m2.c3d").write_bytes(b"edited")

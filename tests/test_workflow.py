@@ -101,8 +101,11 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
     spec["comment"] = "Edited comment."
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     jobs = _planned_jobs(copy)
-    assert sorted(jobs) == [("all", ""), ("ingest_motion", "motion=walk_fast"),
-                            ("reconstruct_motion", "motion=walk_fast"), ("tables", "")]
+    assert {wildcards for _, wildcards in jobs} == {"", "motion=walk_fast"}
+    assert sorted(rule for rule, _ in jobs) == [
+        "all", "analyse_motion", "index", "ingest_motion", "reconstruct_motion", "site",
+        "tables", "video_motion",
+    ]
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,205 @@
+"""Face anonymisation and web transcodes: tracking, overrides, blurring, MP4 layout, workflow."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import av
+import cv2
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from PIL import Image
+
+from motiondb import anonymise, webvideo
+from motiondb.errors import InputError
+
+FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
+
+
+@pytest.fixture(scope="module")
+def detector() -> anonymise.FaceDetector:
+    """The Haar face detector (skips without OpenCV's cascade files, e.g. Debian opencv-data)."""
+    try:
+        paths = anonymise.find_cascades()
+    except anonymise.DetectorUnavailable as exc:
+        pytest.skip(str(exc))
+    return anonymise.FaceDetector(paths, anonymise.Settings(detect_every=3))
+
+
+@pytest.fixture(scope="module")
+def processed(shared_data, detector, tmp_path_factory) -> dict[str, tuple[Path, webvideo.WebVideo]]:
+    """The first FRAMES frames of both reference videos, anonymised and transcoded."""
+    out = {}
+    for path in sorted((shared_data / "video").glob("*.mp4")):
+        folder = tmp_path_factory.mktemp(path.stem)
+        out[path.stem] = (folder, webvideo.process_video(
+            path, folder, path.stem, True, detector, webvideo.WebSettings(), max_frames=FRAMES))
+    return out
+
+
+def _laplacian_variance(rgb: np.ndarray) -> float:
+    return float(cv2.Laplacian(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), cv2.CV_64F).var())
+
+
+def _decode(path: Path) -> list[np.ndarray]:
+    with av.open(str(path)) as container:
+        return [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+
+
+def _top_level_boxes(path: Path) -> list[str]:
+    data, boxes, offset = path.read_bytes(), [], 0
+    while offset + 8 <= len(data):
+        size, kind = struct.unpack(">I4s", data[offset : offset + 8])
+        if size == 1:
+            size = struct.unpack(">Q", data[offset + 8 : offset + 16])[0]
+        boxes.append(kind.decode("latin-1"))
+        offset += size if size else len(data)
+    return boxes
+
+
+def test_tracking_fills_gaps_holds_and_dilates():
+    settings = anonymise.Settings(max_gap_frames=3, hold_frames=2, smooth_frames=1, padding=0.5)
+    face = (100, 100, 40, 40)
+    moved = (110, 100, 40, 40)
+    detections = [None] * 20
+    detections[5], detections[8] = [face], [moved]  # a gap of 2 frames: filled
+    detections[15] = [(300, 300, 20, 20)]  # another face far away: its own track
+    boxes = anonymise.track_boxes(detections, (640, 480), settings)
+    expected = [False] * 3 + [True] * 8 + [False] * 2 + [True] * 5 + [False] * 2
+    assert [bool(b) for b in boxes] == expected
+    assert boxes[5] == [(80, 80, 80, 80)]  # 40 px box grown by half its size on every side
+    assert boxes[8] == [(90, 80, 80, 80)]
+    x_mid = boxes[6][0][0] + boxes[6][0][2] / 2
+    assert 120 < x_mid < 130  # interpolated between the two detections' centres (120, 130)
+    assert boxes[15] == [(290, 290, 40, 40)]
+
+
+def test_tracking_splits_long_gaps_and_clips():
+    settings = anonymise.Settings(max_gap_frames=2, hold_frames=0, smooth_frames=1, padding=0.0)
+    detections = [[(0, 0, 10, 10)]] + [None] * 9 + [[(630, 470, 20, 20)]]
+    boxes = anonymise.track_boxes(detections, (640, 480), settings)
+    assert boxes[0] == [(0, 0, 10, 10)] and not any(boxes[1:10])
+    assert boxes[10] == [(630, 470, 10, 10)]
+
+
+def test_overrides_add_and_remove(tmp_path):
+    video = tmp_path / "cam1.mp4"
+    path = anonymise.override_path(video)
+    assert path.name == "cam1.blur.yaml"
+    path.write_text(
+        "add:\n  - {frames: [2, 3], box: [10, 20, 30, 40]}\n"
+        "remove:\n  - {frames: [0, 0], box: [0, 0, 50, 50]}\n  - {frames: [4, 4]}\n"
+    )
+    overrides = anonymise.load_overrides(path, 5, (640, 480))
+    tracked = [[(0, 0, 20, 20), (100, 100, 20, 20)]] + [[(100, 100, 20, 20)]] * 4
+    boxes = anonymise.apply_overrides(tracked, overrides, (640, 480))
+    assert boxes[0] == [(100, 100, 20, 20)]  # the box centred in the removal box is gone
+    assert boxes[1] == [(100, 100, 20, 20)]
+    assert boxes[2] == boxes[3] == [(10, 20, 30, 40), (100, 100, 20, 20)]
+    assert boxes[4] == []
+    assert anonymise.load_overrides(tmp_path / "none.blur.yaml", 5, (640, 480)) == (
+        anonymise.Overrides())
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("add: [{frames: [0, 9], box: [0, 0, 5, 5]}]\n", "add[0].frames: frame 9 is beyond"),
+        ("add: [{frames: [0, 1]}]\n", "add[0].box: box must be"),
+        ("remove: [{frames: [3, 1]}]\n", "remove[0].frames"),
+        ("add: [{frames: [0, 1], box: [900, 0, 5, 5]}]\n", "lies outside"),
+        ("blur: []\n", "unknown keys ['blur']"),
+        ("add: [unclosed\n", "not a readable YAML file"),
+    ],
+)
+def test_override_errors_name_the_file_and_entry(tmp_path, text, message):
+    path = tmp_path / "cam1.blur.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as error:
+        anonymise.load_overrides(path, 5, (640, 480))
+    assert str(path) in str(error.value) and message in str(error.value)
+
+
+def test_faces_found_and_blurred_in_real_videos(processed):
+    found = sum(made.frames_with_faces for _, made in processed.values())
+    assert found >= 1  # the subjects' faces are already pixelated in these recordings
+    for stem, (folder, made) in processed.items():
+        assert made.frames == FRAMES and made.frames_analysed == FRAMES // 3
+        fraction = made.frames_with_faces / made.frames_analysed
+        print(f"{stem}: face detected in {fraction:.0%} of analysed frames, "
+              f"{made.frames_blurred / made.frames:.0%} of frames blurred")
+        assert made.frames_blurred >= made.frames_with_faces * 3 - 2  # tracks fill the gaps
+        blurred, original = _decode(folder / made.anonymised), _decode(folder / made.internal)
+        assert len(blurred) == len(original) == FRAMES
+        differing = sum(not np.array_equal(b, o) for b, o in zip(blurred, original, strict=True))
+        assert differing >= made.frames_blurred - 1
+
+
+def test_blur_removes_detail_and_the_face(shared_data, detector):
+    source = shared_data / "video" / "pose2sim_single_cam01.mp4"
+    with av.open(str(source)) as container:
+        frame = next(container.decode(video=0)).to_ndarray(format="rgb24")
+    faces = detector(frame)
+    assert faces, "no face found in the first frame"
+    boxes = anonymise.track_boxes([faces], (frame.shape[1], frame.shape[0]), detector.settings)[0]
+    blurred = anonymise.blur_boxes(frame, boxes, detector.settings.pixel_blocks)
+    for x, y, w, h in boxes:
+        region = (slice(y, y + h), slice(x, x + w))
+        ratio = _laplacian_variance(blurred[region]) / _laplacian_variance(frame[region])
+        assert ratio < 0.05, ratio  # more than 95 % of the detail (Laplacian variance) is gone
+    outside = np.ones(frame.shape[:2], bool)
+    for x, y, w, h in boxes:
+        outside[y : y + h, x : x + w] = False
+    assert np.array_equal(blurred[outside], frame[outside])
+    assert not any(
+        any(bx <= fx + fw / 2 < bx + bw and by <= fy + fh / 2 < by + bh for bx, by, bw, bh in boxes)
+        for fx, fy, fw, fh in detector(blurred)
+    )
+
+
+def test_web_transcode_is_faststart_h264_with_poster_and_thumbs(processed):
+    folder, made = processed["pose2sim_single_cam02"]  # VP9 in, H.264 out
+    for name in (made.anonymised, made.internal):
+        boxes = _top_level_boxes(folder / name)
+        assert boxes.index("moov") < boxes.index("mdat"), boxes
+        with av.open(str(folder / name)) as container:
+            stream = container.streams.video[0]
+            assert stream.codec_context.name == "h264"
+            assert (stream.codec_context.width, stream.codec_context.height) == (720, 1280)
+            assert stream.average_rate == 60
+            first = next(container.decode(stream))
+            assert first.format.name == "yuv420p"
+    with Image.open(folder / made.poster) as poster:
+        assert poster.format == "JPEG" and poster.size == (720, 1280)
+    with Image.open(folder / made.thumbs) as thumbs:
+        assert thumbs.format == "JPEG" and thumbs.size == (8 * 50, 90)  # 90 px high, 9:16
+
+
+def test_transcode_is_deterministic(shared_data, detector, tmp_path):
+    source = shared_data / "video" / "pose2sim_single_cam01.mp4"
+    runs = []
+    for run in ("a", "b"):
+        webvideo.process_video(source, tmp_path / run, "cam01", True, detector,
+                               webvideo.WebSettings(max_size_px=640), max_frames=8)
+        runs.append({p.relative_to(tmp_path / run): p.read_bytes()
+                     for p in sorted((tmp_path / run).rglob("*")) if p.is_file()})
+    assert len(runs[0]) == 4 and runs[0] == runs[1]
+
+
+def test_workflow_publishes_sample_videos(workflow_results):
+    table = pq.read_table(workflow_results / "tables" / "videos.parquet").to_pylist()
+    assert table and all(r["status"] == "ok" for r in table), table
+    for row in table:
+        assert row["visibility"] == "public" and row["path"].endswith(".mp4")
+        mp4 = workflow_results / row["path"]
+        assert webvideo.sha256(mp4) == row["sha256"] and mp4.stat().st_size == row["bytes"]
+        assert (workflow_results / row["poster"]).is_file()
+        assert (workflow_results / row["thumbs"]).is_file()
+        internal = mp4.parent / "internal" / mp4.name
+        assert internal.is_file() and internal != mp4
+        assert len(_decode(mp4)) == row["frames"]
+    analysed = sum(r["frames_analysed"] for r in table)
+    false_alarms = sum(r["frames_with_faces"] for r in table)  # stick figures have no faces
+    assert analysed > 0 and false_alarms <= 0.01 * analysed

@@ -276,17 +276,12 @@ def _release(results_root: Path) -> dict | None:
     }
 
 
-def _videos(motion_dir: Path, motion_id: str) -> list[dict]:
-    """Public videos of a motion with their sync offsets, from its ingestion summary."""
-    summary_path = motion_dir / "ingest.json"
-    if not summary_path.is_file():
-        return []
-    spec = json.loads(summary_path.read_text(encoding="utf-8")).get("spec") or {}
+def _videos(record: Mapping) -> list[dict]:
+    """A motion's published (anonymised) videos with their sync offsets."""
     return [
-        {"src": f"files/raw/motions/{motion_id}/{f['path']}",
-         "sync_offset_s": f.get("sync_offset_s") or 0.0, "camera": f.get("camera") or ""}
-        for f in spec.get("files", [])
-        if f.get("kind") == "video" and f.get("visibility") == "public"
+        {"src": f"files/{f['path']}", "sync_offset_s": f.get("sync_offset_s") or 0.0,
+         "camera": f.get("camera") or ""}
+        for f in record["files"] if f["kind"] == "video"
     ]
 
 
@@ -354,7 +349,7 @@ def build_site(
     tree = tree or load_tree()
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
-    catalog = load_catalog(results_root / "tables", optional=ANALYSIS_TABLES)
+    catalog = load_catalog(results_root / "tables", optional=(*ANALYSIS_TABLES, "videos"))
     info = load_dataset_info(raw_root)
     records = motion_records(catalog, tree)
     counts = tag_counts(records, tree)
@@ -401,8 +396,7 @@ def build_site(
                           else results_root / file["path"].removeprefix("derived/"))
                 if source.is_file():
                     writer.copy(f"files/{file['path']}", source)
-            videos = [v for v in _videos(motion_dir, motion_id)
-                      if f"files/{v['src'].removeprefix('files/')}" in writer.produced]
+            videos = [v for v in _videos(record) if v["src"] in writer.produced]
             has_player = False
             if player and record["status"] == "ok":
                 payload = player_payload(

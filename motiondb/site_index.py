@@ -74,6 +74,24 @@ def _group(rows: Iterable[Mapping], key: str) -> dict[str, list[Mapping]]:
     return out
 
 
+def public_files(catalog: Catalog) -> list[dict]:
+    """The files a motion page offers: public raw and derived files, except recorded videos,
+    which are only published as their anonymised web versions (the ``videos`` table; a video
+    without one is not published at all)."""
+    files = [f for f in catalog.table("files")
+             if f["visibility"] == "public" and f["kind"] != "video"]
+    for video in catalog.table("videos"):
+        if video["visibility"] == "public" and video["status"] == "ok" and video["path"]:
+            files.append({
+                "motion_id": video["motion_id"], "path": f"derived/{video['path']}",
+                "kind": "video", "bytes": video["bytes"], "sha256": video["sha256"],
+                "visibility": "public", "originated_from": video["source"],
+                "sync_offset_s": video["sync_offset_s"], "camera": video["camera"],
+                "poster": video["poster"],
+            })
+    return files
+
+
 def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
     """One record per motion (sorted by id) with its subjects, objects, tags, fit, files and
     ``fit_error_m``: the largest mean marker error over its subjects (None when any is unknown),
@@ -83,9 +101,7 @@ def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
     objects = _group(catalog.table("motion_objects"), "motion_id")
     tags = _group(catalog.table("motion_tags"), "motion_id")
     fits = _group(catalog.table("fit_summary"), "motion_id")
-    files = _group(
-        (f for f in catalog.table("files") if f["visibility"] == "public"), "motion_id"
-    )
+    files = _group(public_files(catalog), "motion_id")
     records = []
     for motion in sorted(catalog.table("motions"), key=lambda m: m["motion_id"]):
         motion_id = motion["motion_id"]

@@ -134,20 +134,31 @@ def test_only_public_files_are_listed(workflow_results: Path, tmp_path: Path) ->
     hidden["visibility"] = "protected"
     columns = {name: [row[name] for row in files] for name in files[0]}
     tables.write_table(str(folder / "files.parquet"), tables.to_arrow("files", columns))
-    records = motion_records(load_catalog(folder), load_tree())
+    records = motion_records(load_catalog(folder, optional=("videos",)), load_tree())
     walk = next(r for r in records if r["motion_id"] == "walk_slow")
-    assert hidden["path"] not in [f["path"] for f in walk["files"]]
+    listed = [f["path"] for f in walk["files"]]
+    assert hidden["path"] not in listed
+    # recorded videos only as their anonymised web version
+    raw_videos = [f["path"] for f in files
+                  if f["motion_id"] == "walk_slow" and f["kind"] == "video"]
+    assert raw_videos and not set(raw_videos) & set(listed)
+    assert "derived/motions/walk_slow/video/walk_slow_cam1.mp4" in listed
     assert len(walk["files"]) == sum(
         f["motion_id"] == "walk_slow" and f["visibility"] == "public" for f in files)
 
 
-def test_downloads_match_the_files_table(site: Path, workflow_results: Path) -> None:
+def test_downloads_match_the_files_and_videos_tables(site: Path, workflow_results: Path) -> None:
     files = pq.read_table(workflow_results / "tables" / "files.parquet").to_pylist()
+    videos = pq.read_table(workflow_results / "tables" / "videos.parquet").to_pylist()
     page = (site / "motion" / "walk_slow.html").read_text(encoding="utf-8")
-    for row in (f for f in files if f["motion_id"] == "walk_slow"):
+    rows = [f for f in files if f["motion_id"] == "walk_slow" and f["kind"] != "video"]
+    rows += [{"path": f"derived/{v['path']}", "bytes": v["bytes"], "sha256": v["sha256"]}
+             for v in videos if v["motion_id"] == "walk_slow"]
+    for row in rows:
         copy = site / "files" / row["path"]
         assert copy.stat().st_size == row["bytes"]
         assert row["sha256"] in page and f'href="../files/{row["path"]}"' in page
+    assert not list((site / "files" / "raw").rglob("*.mp4"))  # no unblurred video published
 
 
 def _browser_results(site: Path, queries: tuple[str, ...]) -> list:

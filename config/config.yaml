@@ -30,7 +30,7 @@ video:
   max_size_px: 1280
   thumbnails: 8
   detect_short_side_px: 360
-  detect_every: 3
+  detect_every: 4
   cascade_dir: ""
 # Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date

@@ -40,8 +40,8 @@ class Settings:
     """Anonymisation parameters (frames are video frames, sizes are pixels)."""
 
     detect_short_side_px: int = 360  # frames are scaled so that their short side is this long
-    detect_every: int = 3  # run the detector on every n-th frame (tracking fills the others)
-    scale_factor: float = 1.2  # image pyramid step of the detector
+    detect_every: int = 4  # run the detector on every n-th frame (tracking fills the others)
+    scale_factor: float = 1.1  # image pyramid step of the detector
     min_neighbours: int = 3  # detector windows needed to accept a face
     max_face_fraction: float = 0.5  # largest face width, fraction of the detection image width
     max_gap_frames: int = 15  # detection gaps up to this long are interpolated within a track

@@ -56,6 +56,35 @@ GROUP BY s.subject_id, s.height_m
 ORDER BY s.height_m, s.subject_id""",
     ),
     SqlExample(
+        "Double-support phases longer than 0.3 s",
+        "Phases of the support_poses table (motion analysis) in which both feet support the "
+        "body for more than 0.3 s, with their timing.",
+        """SELECT motion_id, subject_id, phase, round(start_time_s, 2) AS start_s,
+       round(duration_s, 2) AS duration_s
+FROM support_poses
+WHERE kind = 'double_support' AND duration_s > 0.3
+ORDER BY duration_s DESC, motion_id, subject_id, phase""",
+    ),
+    SqlExample(
+        "Peak forces and CoM speed",
+        "Largest vertical ground reaction per force plate, largest hand-held push force, and "
+        "the fastest horizontal centre-of-mass speed of each motion that has them.",
+        """WITH plates AS (
+  SELECT motion_id, max(fz_n) AS peak_plate_fz_n FROM force_plates GROUP BY motion_id
+), pushes AS (
+  SELECT motion_id, max(sqrt(fx_n * fx_n + fy_n * fy_n + fz_n * fz_n)) AS peak_push_n
+  FROM force_sensors GROUP BY motion_id
+), com_speed AS (
+  SELECT motion_id, max(sqrt(vx_mps * vx_mps + vy_mps * vy_mps)) AS peak_com_speed_mps
+  FROM com WHERE isfinite(vx_mps) AND isfinite(vy_mps) GROUP BY motion_id
+)
+SELECT motion_id, round(peak_plate_fz_n, 1) AS peak_plate_fz_n,
+       round(peak_push_n, 1) AS peak_push_n, round(peak_com_speed_mps, 2) AS peak_com_speed_mps
+FROM com_speed LEFT JOIN plates USING (motion_id) LEFT JOIN pushes USING (motion_id)
+WHERE peak_plate_fz_n IS NOT NULL OR peak_push_n IS NOT NULL
+ORDER BY motion_id""",
+    ),
+    SqlExample(
         "Recorded time per subject",
         "Number of motions and total capture duration of each subject.",
         """SELECT ms.subject_id, count(*) AS motions, round(sum(m.duration_s), 2) AS total_s

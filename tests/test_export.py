@@ -15,7 +15,6 @@ import pytest
 from motiondb.kinematics import build, center_of_mass, marker_positions
 from motiondb.model import load_marker_sets, load_model, scale
 from motiondb.osim import to_osim
-from motiondb.paths import PROJECT_ROOT
 from motiondb.urdf import to_urdf
 
 BODY = scale(load_model(), 1.75, 70.0)
@@ -73,7 +72,7 @@ def test_osim_model_loads_in_opensim_with_identical_markers(tmp_path: Path) -> N
         assert np.abs(theirs - marker_positions(KIN, q)).max() < 1e-9
 
 
-def test_model_cli_and_workflow_exports(tmp_path: Path) -> None:
+def test_model_cli_and_workflow_exports(workflow_results: Path) -> None:
     exe = Path(sys.executable).parent
     info = subprocess.run([str(exe / "motiondb"), "model", "info", "--height", "1.75", "--mass",
                            "70", "--json"], capture_output=True, text=True, check=True)
@@ -82,8 +81,6 @@ def test_model_cli_and_workflow_exports(tmp_path: Path) -> None:
     thigh = next(r for r in report["segments_table"] if r["segment"] == "l_thigh")
     assert thigh["length_m"] == pytest.approx(0.245 * 1.75)
 
-    subprocess.run([str(exe / "snakemake"), "--cores", "1", "--quiet", "all", "--config",
-                    f"results={tmp_path}"], cwd=PROJECT_ROOT, check=True, capture_output=True)
-    model = pin.buildModelFromUrdf(str(tmp_path / "model" / "mmm.urdf"))
+    model = pin.buildModelFromUrdf(str(workflow_results / "model" / "mmm.urdf"))
     assert model.nq == 104
-    assert json.loads((tmp_path / "model" / "mmm_report.json").read_text())["dof"] == 104
+    assert json.loads((workflow_results / "model" / "mmm_report.json").read_text())["dof"] == 104

@@ -41,7 +41,7 @@ properties:
       max_size_px: {type: integer, minimum: 16, default: 1280, description: "longest side of the web transcode, px"}
       thumbnails: {type: integer, minimum: 1, maximum: 64, default: 8, description: "frames in the thumbnail strip"}
       detect_short_side_px: {type: integer, minimum: 64, default: 360, description: "short side of the frames the face detector sees, px"}
-      detect_every: {type: integer, minimum: 1, default: 3, description: "run the face detector on every n-th frame"}
+      detect_every: {type: integer, minimum: 1, default: 4, description: "run the face detector on every n-th frame"}
       cascade_dir: {type: string, default: "", description: "folder of OpenCV haarcascade_*.xml files; empty: the known places"}
     default: {}
   release:

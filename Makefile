@@ -2,6 +2,7 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+CASCADES := /usr/share/opencv4/haarcascades
 
 .PHONY: setup run test bench
 
@@ -11,8 +12,10 @@ $(STAMP): requirements.lock pyproject.toml site/package-lock.json
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.lock
 	$(PY) -m pip install --quiet --no-deps -e .
-	command -v chromium >/dev/null || apt-get install -y chromium  # browser tests of the site
-	test -f /usr/share/opencv4/haarcascades/haarcascade_profileface.xml || apt-get install -y opencv-data  # face cascades (motiondb.haar)
+	# Debian packages: Chromium for the site's browser tests, OpenCV's face cascades
+	command -v chromium >/dev/null || (apt-get update -q && apt-get install -y -q chromium)
+	test -f $(CASCADES)/haarcascade_profileface.xml \
+		|| (apt-get update -q && apt-get install -y -q opencv-data)
 	npm ci --prefix site  # three.js, vendored into the website by the site rule
 	touch $(STAMP)
 

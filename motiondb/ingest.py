@@ -209,28 +209,37 @@ def force_plate_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
     return tables.to_arrow("force_plates", columns)
 
 
-def imu_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
-    """IMU streams from analog channels labelled ``<sensor>.Acc{X,Y,Z}`` / ``.Gyr{X,Y,Z}``."""
-    sensors: dict[str, dict[str, np.ndarray]] = {}
-    for i, label in enumerate(recording.analog.labels):
-        match = _IMU_CHANNEL.match(label)
-        if match:
-            key = f"{match['kind'].lower()}_{match['axis'].lower()}"
-            sensors.setdefault(match["sensor"], {})[key] = recording.analog.data[:, i]
-    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["imu"].schema}
+def _sensor_table(
+    name: str, motion_id: str, recording: c3d.C3DRecording,
+    sensors: Mapping[str, Mapping[str, np.ndarray]],
+) -> pa.Table:
+    """Per-sample table ``name`` of sensors (sensor → value column → analog samples); value
+    columns a sensor lacks are NaN."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES[name].schema}
+    values = [c for c in columns if c not in ("motion_id", "sensor", "sample", "time_s")]
     n = recording.analog.n_samples
     for sensor, channels in sorted(sensors.items()):
         columns["motion_id"] += [motion_id] * n
         columns["sensor"] += [sensor] * n
         columns["sample"] += list(range(n))
         columns["time_s"] += recording.analog_times.tolist()
-        for kind, unit in (("acc", "mps2"), ("gyr", "radps")):
-            for a in "xyz":
-                values = channels.get(f"{kind}_{a}")
-                columns[f"{kind}_{a}_{unit}"] += (
-                    values.tolist() if values is not None else [float("nan")] * n
-                )
-    return tables.to_arrow("imu", columns)
+        for column in values:
+            found = channels.get(column)
+            columns[column] += found.tolist() if found is not None else [float("nan")] * n
+    return tables.to_arrow(name, columns)
+
+
+def imu_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """IMU streams from analog channels labelled ``<sensor>.Acc{X,Y,Z}`` / ``.Gyr{X,Y,Z}``."""
+    sensors: dict[str, dict[str, np.ndarray]] = {}
+    units = {"acc": "mps2", "gyr": "radps"}
+    for i, label in enumerate(recording.analog.labels):
+        match = _IMU_CHANNEL.match(label)
+        if match:
+            kind = match["kind"].lower()
+            column = f"{kind}_{match['axis'].lower()}_{units[kind]}"
+            sensors.setdefault(match["sensor"], {})[column] = recording.analog.data[:, i]
+    return _sensor_table("imu", motion_id, recording, sensors)
 
 
 def force_sensor_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
@@ -242,20 +251,10 @@ def force_sensor_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
         match = _FORCE_CHANNEL.match(label)
         if match:
             scale = _FORCE_UNITS.get(unit.strip(), 1.0)
-            sensors.setdefault(match["sensor"], {})[match["axis"].lower()] = (
+            sensors.setdefault(match["sensor"], {})[f"f{match['axis'].lower()}_n"] = (
                 recording.analog.data[:, i] * scale
             )
-    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["force_sensors"].schema}
-    n = recording.analog.n_samples
-    for sensor, channels in sorted(sensors.items()):
-        columns["motion_id"] += [motion_id] * n
-        columns["sensor"] += [sensor] * n
-        columns["sample"] += list(range(n))
-        columns["time_s"] += recording.analog_times.tolist()
-        for a in "xyz":
-            values = channels.get(a)
-            columns[f"f{a}_n"] += values.tolist() if values is not None else [float("nan")] * n
-    return tables.to_arrow("force_sensors", columns)
+    return _sensor_table("force_sensors", motion_id, recording, sensors)
 
 
 def resample_to_frames(

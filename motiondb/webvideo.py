@@ -14,7 +14,6 @@ B-frames, fixed GOP, bitexact muxer, frame k at pts k), yuv420p, with the moov a
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import uuid
@@ -29,6 +28,7 @@ import numpy as np
 from PIL import Image
 
 from motiondb import anonymise, video
+from motiondb.catalog import sha256
 from motiondb.errors import InputError
 
 POSTER_QUALITY = 90
@@ -141,15 +141,6 @@ def sample_indices(n_frames: int, count: int) -> list[int]:
     """count frame indices spread evenly over n_frames (centres of equal parts)."""
     count = max(1, min(count, n_frames))
     return [math.floor((k + 0.5) * n_frames / count) for k in range(count)]
-
-
-def sha256(path: Path) -> str:
-    """SHA-256 hex digest of a file."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 @dataclass(frozen=True)

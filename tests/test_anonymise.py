@@ -13,6 +13,7 @@ import pytest
 from PIL import Image
 
 from motiondb import anonymise, webvideo
+from motiondb.catalog import sha256
 from motiondb.errors import InputError
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
@@ -205,7 +206,7 @@ def test_workflow_publishes_sample_videos(workflow_results):
     for row in table:
         assert row["visibility"] == "public" and row["path"].endswith(".mp4")
         mp4 = workflow_results / row["path"]
-        assert webvideo.sha256(mp4) == row["sha256"] and mp4.stat().st_size == row["bytes"]
+        assert sha256(mp4) == row["sha256"] and mp4.stat().st_size == row["bytes"]
         assert (workflow_results / row["poster"]).is_file()
         assert (workflow_results / row["thumbs"]).is_file()
         internal = mp4.parent / "internal" / mp4.name

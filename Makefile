@@ -2,20 +2,18 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-CASCADES := /usr/share/opencv4/haarcascades
 
 .PHONY: setup run test bench
 
 setup: $(STAMP)
 
-$(STAMP): requirements.lock pyproject.toml site/package-lock.json
+$(STAMP): requirements.lock requirements-models.lock pyproject.toml site/package-lock.json
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps --require-hashes -r requirements-models.lock
 	$(PY) -m pip install --quiet --no-deps -e .
-	# Debian packages: Chromium for the site's browser tests, OpenCV's face cascades
+	# Debian's Chromium for the site's browser tests
 	command -v chromium >/dev/null || (apt-get update -q && apt-get install -y -q chromium)
-	test -f $(CASCADES)/haarcascade_profileface.xml \
-		|| (apt-get update -q && apt-get install -y -q opencv-data)
 	npm ci --prefix site  # three.js, vendored into the website by the site rule
 	touch $(STAMP)
 

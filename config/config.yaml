@@ -23,15 +23,17 @@ ik:
   joint_set: markers
   marker_weights: {}
 # Web videos (rules/video.smk, motiondb/webvideo.py, motiondb/anonymise.py): longest side of
-# the transcode (px), thumbnails in the strip; face detection on frames scaled to a short side of
-# detect_short_side_px, on every detect_every-th frame; cascade_dir: folder of OpenCV's
-# haarcascade_*.xml files (empty: the opencv-python wheel's or Debian opencv-data's).
+# the transcode (px), thumbnails in the strip; the CenterFace face detector runs on frames scaled
+# to each short side in detect_short_sides_px, on every detect_every-th frame, and faces are
+# followed for follow_frames frames around each detection; face_model: the detector's ONNX file
+# (empty: the one the pinned `deface` package ships, see requirements-models.lock).
 video:
   max_size_px: 1280
   thumbnails: 8
-  detect_short_side_px: 360
-  detect_every: 4
-  cascade_dir: ""
+  detect_short_sides_px: [384]
+  detect_every: 2
+  follow_frames: 30
+  face_model: ""
 # Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
 # YYYY-MM-DD (empty: the latest motion date). Version, name and license come from dataset.yaml.

@@ -14,6 +14,7 @@ B-frames, fixed GOP, bitexact muxer, frame k at pts k), yuv420p, with the moov a
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import uuid
@@ -177,8 +178,8 @@ def process_video(
 ) -> WebVideo:
     """Anonymise and transcode one video into out_dir (see the module docstring).
 
-    Two decoding passes: detection on every ``detect_every``-th frame, then blurring and
-    encoding. max_frames limits both passes to the first frames (tests, benchmarks).
+    Two decoding passes: face detection and following (:func:`anonymise.find_faces`), then
+    blurring and encoding. max_frames limits both passes to the first frames (tests, benchmarks).
     """
     info = video.probe(source)
     frame_size = (info.width, info.height)
@@ -186,14 +187,10 @@ def process_video(
         frame_size = (info.height, info.width)
     n_frames = info.n_frames if max_frames is None else min(max_frames, info.n_frames)
     overrides = anonymise.load_overrides(anonymise.override_path(source), n_frames, frame_size)
-    every = detector.settings.detect_every
-    detections: list[list[anonymise.Box] | None] = []
-    for index, rgb in enumerate(frames_rgb(source, info.rotation_deg)):
-        if index >= n_frames:
-            break
-        detections.append(detector(rgb) if index % every == 0 else None)
+    frames = itertools.islice(frames_rgb(source, info.rotation_deg), n_frames)
+    faces = anonymise.find_faces(frames, detector)
+    detections, tracked = faces.detections, faces.boxes
     n_frames = len(detections)
-    tracked = anonymise.track_boxes(detections, frame_size, detector.settings)
     boxes = anonymise.apply_overrides(tracked, overrides, frame_size)
     size = output_size(*frame_size, settings.max_size_px)
     factor = size[0] / frame_size[0]

@@ -15,10 +15,11 @@ inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # 
 cv2.setNumThreads(1)
 options = dict(params.video)
 web = WebSettings(**{k: options.pop(k) for k in ("max_size_px", "thumbnails") if k in options})
-cascade_dir = options.pop("cascade_dir", "") or None
+face_model = options.pop("face_model", "") or None
+options["detect_short_sides_px"] = tuple(options.get("detect_short_sides_px", ()))
 summary = json.loads(Path(inputs.summary).read_text())
 try:
-    detector = anonymise.FaceDetector(anonymise.find_cascades(cascade_dir),
+    detector = anonymise.FaceDetector(anonymise.find_model(face_model),
                                       anonymise.Settings(**options))
 except MotionDBError as exc:  # no video of this motion is published; the workflow goes on
     detector = anonymise.DetectorUnavailable(str(exc))

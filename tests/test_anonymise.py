@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import struct
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import cv2
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+import yaml
 from PIL import Image
 
 from motiondb import anonymise, webvideo
@@ -17,16 +19,13 @@ from motiondb.catalog import sha256
 from motiondb.errors import InputError
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
+FACES = Path(__file__).parent / "data" / "reference_video_faces.yaml"
 
 
 @pytest.fixture(scope="module")
 def detector() -> anonymise.FaceDetector:
-    """The Haar face detector (skips without OpenCV's cascade files, e.g. Debian opencv-data)."""
-    try:
-        paths = anonymise.find_cascades()
-    except anonymise.DetectorUnavailable as exc:
-        pytest.skip(str(exc))
-    return anonymise.FaceDetector(paths, anonymise.Settings(detect_every=3))
+    """The workflow's face detector (CenterFace from the pinned deface wheel)."""
+    return anonymise.FaceDetector(anonymise.find_model(), anonymise.Settings())
 
 
 @pytest.fixture(scope="module")
@@ -123,19 +122,103 @@ def test_override_errors_name_the_file_and_entry(tmp_path, text, message):
     assert str(path) in str(error.value) and message in str(error.value)
 
 
-def test_faces_found_and_blurred_in_real_videos(processed):
-    found = sum(made.frames_with_faces for _, made in processed.values())
-    assert found >= 1  # the subjects' faces are already pixelated in these recordings
-    for stem, (folder, made) in processed.items():
-        assert made.frames == FRAMES and made.frames_analysed == FRAMES // 3
-        fraction = made.frames_with_faces / made.frames_analysed
-        print(f"{stem}: face detected in {fraction:.0%} of analysed frames, "
-              f"{made.frames_blurred / made.frames:.0%} of frames blurred")
-        assert made.frames_blurred >= made.frames_with_faces * 3 - 2  # tracks fill the gaps
+def test_reference_videos_are_blurred_wherever_a_face_is(processed):
+    for folder, made in processed.values():
+        assert made.frames == FRAMES and made.frames_analysed == FRAMES // 2
+        assert made.frames_with_faces == made.frames_analysed  # the bystander, in every frame
+        assert made.frames_blurred == FRAMES
         blurred, original = _decode(folder / made.anonymised), _decode(folder / made.internal)
         assert len(blurred) == len(original) == FRAMES
-        differing = sum(not np.array_equal(b, o) for b, o in zip(blurred, original, strict=True))
-        assert differing >= made.frames_blurred - 1
+        assert all(not np.array_equal(b, o) for b, o in zip(blurred, original, strict=True))
+
+
+def test_faces_found_and_blurred_against_hand_marked_boxes(shared_data, detector):
+    """Every 10th frame of the reference videos, faces marked by hand (tests/data): the blur
+    boxes must cover at least 80 % of a face's box."""
+    truth = yaml.safe_load(FACES.read_text())
+    covered: dict[str, list[float]] = {"subject": [], "bystander": []}
+    detected: dict[str, list[bool]] = {"subject": [], "bystander": []}
+    for name, people in truth.items():
+        frames = webvideo.frames_rgb(shared_data / "video" / name, None)
+        faces = anonymise.find_faces(itertools.islice(frames, 100), detector)
+        for who, boxes in people.items():
+            for frame, box in boxes.items():
+                covered[who].append(anonymise.covered_fraction(box, faces.boxes[frame]))
+            for frame, found in enumerate(faces.detections):
+                if found is not None:
+                    box = boxes[min(boxes, key=lambda k: abs(k - frame))]  # nearest marked one
+                    detected[who].append(any(_centre_near(f, box) for f in found))
+    blurred = {who: np.mean(np.array(c) >= 0.8) for who, c in covered.items()}
+    found = {who: np.mean(d) for who, d in detected.items()}
+    print(f"blurred {blurred}, detected {found}")
+    assert blurred["bystander"] == 1.0 and found["bystander"] >= 0.95  # measured 1.0, 0.99
+    # the subject's face is already pixelated in the source; found in 34 % / 44 % of the
+    # analysed frames, followed through most of the others: 19 of the 20 marked frames
+    assert blurred["subject"] >= 0.85 and found["subject"] >= 0.25
+
+
+def _centre_near(found: tuple, box: list) -> bool:
+    """found's centre lies within box grown by a quarter of its size on every side."""
+    cx, cy = found[0] + found[2] / 2, found[1] + found[3] / 2
+    x, y, w, h = box
+    return x - w / 4 <= cx <= x + w * 1.25 and y - h / 4 <= cy <= y + h * 1.25
+
+
+def test_covered_fraction():
+    assert anonymise.covered_fraction((0, 0, 10, 10), [(5, 0, 20, 20)]) == 0.5
+    assert anonymise.covered_fraction((0, 0, 10, 10), [(5, 0, 20, 20), (0, 0, 5, 5)]) == 0.75
+    assert anonymise.covered_fraction((0, 0, 10, 10), [(20, 20, 5, 5)]) == 0.0
+
+
+def test_decode_recovers_a_box_from_the_network_outputs():
+    heatmap = np.zeros((24, 32))
+    heatmap[10, 7] = 0.9  # centre in grid cell (row 10, column 7)
+    heatmap[3, 3] = 0.2  # below the threshold
+    scale = np.zeros((2, 24, 32))
+    scale[:, 10, 7] = np.log([48 / 4, 36 / 4])  # height 48, width 36 pixels
+    offset = np.zeros((2, 24, 32))
+    offset[:, 10, 7] = [0.25, 0.5]
+    boxes, scores = anonymise.decode(heatmap, scale, offset, 0.5)
+    cx, cy = (7 + 0.5 + 0.5) * 4, (10 + 0.25 + 0.5) * 4
+    np.testing.assert_allclose(boxes, [[cx - 18, cy - 24, 36, 48]])
+    np.testing.assert_allclose(scores, [0.9])
+
+
+def _textured_frames(path: list[tuple[int, int]], size=(320, 240), patch=40) -> list[np.ndarray]:
+    """Grey noise frames with one high-contrast textured square at each (x, y) of path."""
+    rng = np.random.default_rng(7)
+    texture = rng.integers(0, 256, (patch, patch), dtype=np.uint8)
+    frames = []
+    for x, y in path:
+        gray = rng.integers(100, 140, (size[1], size[0]), dtype=np.uint8)
+        if x >= 0:
+            gray[y : y + patch, x : x + patch] = texture
+        frames.append(np.repeat(gray[:, :, None], 3, axis=2))
+    return frames
+
+
+def test_follower_follows_a_face_forwards_and_backwards():
+    settings = anonymise.Settings(detect_short_sides_px=(240,), follow_frames=5)
+    path = [(50 + 3 * k, 60 + 2 * k) for k in range(12)] + [(-1, -1)] * 2
+    frames = _textured_frames(path)
+    follower = anonymise.Follower(settings)
+    for k, rgb in enumerate(frames):
+        detected = [(*path[k], 40, 40)] if k == 4 else None  # one detection, in frame 4
+        follower.add(rgb, detected)
+    boxes = follower.boxes()
+    assert boxes[4] == []  # the detection itself is not repeated
+    for k in [*range(0, 4), *range(5, 10)]:  # 4 frames back, 5 forward (follow_frames)
+        assert boxes[k] == [(*path[k], 40, 40)], k
+    assert boxes[10:] == [[], [], [], []]  # beyond follow_frames, and gone from the picture
+
+
+def test_follower_stops_when_the_face_disappears():
+    settings = anonymise.Settings(detect_short_sides_px=(240,), follow_frames=30)
+    path = [(100, 100)] * 3 + [(-1, -1)] * 3 + [(100, 100)] * 2
+    follower = anonymise.Follower(settings)
+    for k, rgb in enumerate(_textured_frames(path)):
+        follower.add(rgb, [(100, 100, 40, 40)] if k == 0 else None)
+    assert [len(b) for b in follower.boxes()] == [0, 1, 1, 0, 0, 0, 0, 0]
 
 
 def _first_frame_with_a_face(shared_data, detector) -> tuple[np.ndarray, list]:
@@ -214,5 +297,5 @@ def test_workflow_publishes_sample_videos(workflow_results):
         assert len(_decode(mp4)) == row["frames"]
     analysed = sum(r["frames_analysed"] for r in table)
     false_alarms = sum(r["frames_with_faces"] for r in table)  # stick figures have no faces
-    # measured: 6 false alarms in 457 analysed frames (1.3 %); they only over-blur
-    assert analysed > 0 and false_alarms <= 0.02 * analysed
+    # measured: 66 of 903 analysed frames (7.3 %), all on a figure's head markers
+    assert analysed > 0 and false_alarms <= 0.1 * analysed

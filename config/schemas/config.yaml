@@ -40,9 +40,15 @@ properties:
     properties:
       max_size_px: {type: integer, minimum: 16, default: 1280, description: "longest side of the web transcode, px"}
       thumbnails: {type: integer, minimum: 1, maximum: 64, default: 8, description: "frames in the thumbnail strip"}
-      detect_short_side_px: {type: integer, minimum: 64, default: 360, description: "short side of the frames the face detector sees, px"}
-      detect_every: {type: integer, minimum: 1, default: 4, description: "run the face detector on every n-th frame"}
-      cascade_dir: {type: string, default: "", description: "folder of OpenCV haarcascade_*.xml files; empty: the known places"}
+      detect_short_sides_px:
+        type: array
+        items: {type: integer, minimum: 64}
+        minItems: 1
+        default: [384]
+        description: "short sides of the frames the face detector sees (one pass each), px"
+      detect_every: {type: integer, minimum: 1, default: 2, description: "run the face detector on every n-th frame"}
+      follow_frames: {type: integer, minimum: 0, default: 30, description: "frames a face is followed before / after a detection"}
+      face_model: {type: string, default: "", description: "CenterFace ONNX file; empty: the one of the installed deface package"}
     default: {}
   release:
     type: object

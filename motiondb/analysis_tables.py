@@ -18,11 +18,11 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from motiondb import analysis, tables
-from motiondb.calibration import calibrated_model, scale_groups
+from motiondb.calibration import subject_model
 from motiondb.dataset import load_object, load_subject
 from motiondb.kinematics import Kinematics, build
 from motiondb.mmmxml import MMMMotion
-from motiondb.model import ROOT_JOINTS, BodyModel, MarkerSet, load_model, scale
+from motiondb.model import ROOT_JOINTS, BodyModel
 
 ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
 
@@ -163,29 +163,6 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
     )
     return {"com": com, "angular_momentum": momentum, "contacts": contacts,
             "support_poses": poses}
-
-
-def subject_model(
-    height_m: float, mass_kg: float, calibration: pa.Table, subject_id: str
-) -> BodyModel:
-    """The subject's model as reconstructed: scaled, with the calibrated segment scale factors
-    of the ``subject_calibration`` table applied when there are any."""
-    body = scale(load_model(), height_m, mass_kg)
-    rows = calibration.filter(
-        pc.and_(pc.equal(calibration["subject_id"], subject_id),
-                pc.equal(calibration["quantity"], "segment_scale"))
-    ).to_pydict()
-    if not rows["name"]:
-        return body
-    factors = dict(zip(rows["name"], rows["value"], strict=True))
-    segment_scales = {
-        segment: factors[group]
-        for group, segments in scale_groups(body).items()
-        if group in factors
-        for segment in segments
-    }
-    calibrated, _ = calibrated_model(body, MarkerSet("none", "", ()), segment_scales)
-    return calibrated
 
 
 def analyse_motion(

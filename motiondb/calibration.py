@@ -63,11 +63,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
+import pyarrow as pa
+import pyarrow.compute as pc
 
 from motiondb import kinematics
 from motiondb.errors import MotionDBError
 from motiondb.ik import IKOptions, Solver, active_coordinates, rigid_fit
-from motiondb.model import BodyModel, Marker, MarkerSet, scale
+from motiondb.model import BodyModel, Marker, MarkerSet, load_model, scale
 
 GROUP_TABLE: Mapping[str, tuple[str, ...]] = {
     "pelvis": ("pelvis",),
@@ -724,3 +726,26 @@ def calibrate(
         iterations=iterations,
         at_bounds=problem.at_bounds(y, list(groups), markers.labels),
     )
+
+
+def subject_model(
+    height_m: float, mass_kg: float, calibration: pa.Table, subject_id: str
+) -> BodyModel:
+    """The subject's model as reconstructed: scaled, with the calibrated segment scale factors
+    of the ``subject_calibration`` table applied when there are any."""
+    body = scale(load_model(), height_m, mass_kg)
+    rows = calibration.filter(
+        pc.and_(pc.equal(calibration["subject_id"], subject_id),
+                pc.equal(calibration["quantity"], "segment_scale"))
+    ).to_pydict()
+    if not rows["name"]:
+        return body
+    factors = dict(zip(rows["name"], rows["value"], strict=True))
+    segment_scales = {
+        segment: factors[group]
+        for group, segments in scale_groups(body).items()
+        if group in factors
+        for segment in segments
+    }
+    calibrated, _ = calibrated_model(body, MarkerSet("none", "", ()), segment_scales)
+    return calibrated

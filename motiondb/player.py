@@ -1,9 +1,10 @@
 """Per-motion data of the website's 3D player: skeleton, markers and objects per frame.
 
 For each subject the reconstructed configuration (root pose + joint angles) is put through the
-subject's scaled MMM model (:mod:`motiondb.kinematics`) to get every segment origin per frame;
-the skeleton's bones join each segment to its parent. Observed markers come from the motion's
-``markers`` table, objects' markers from their reconstructed poses. Frames are decimated to at
+subject's MMM model as reconstructed (scaled, and calibrated when the reconstruction was) to
+get every segment origin per frame; the skeleton's bones join each segment to its parent.
+Observed markers come from the motion's ``markers`` table, objects' markers from their
+reconstructed poses. Frames are decimated to at
 most ``fps`` per second and positions stored as integer millimetres (``null`` where missing).
 """
 
@@ -16,8 +17,10 @@ import numpy as np
 import pinocchio as pin
 import pyarrow.parquet as pq
 
+from motiondb import tables
+from motiondb.calibration import subject_model
 from motiondb.kinematics import build
-from motiondb.model import ROOT_JOINTS, load_model, scale
+from motiondb.model import ROOT_JOINTS, BodyModel
 
 PLAYER_FPS = 25.0
 
@@ -48,10 +51,10 @@ def configurations(
     return q
 
 
-def skeleton(height_m: float, mass_kg: float, q: np.ndarray) -> tuple[list[str], list, list]:
+def skeleton(body: BodyModel, q: np.ndarray) -> tuple[list[str], list, list]:
     """Segment names, bones (index pairs) and per-frame segment origins (n, segments, 3) in m
-    for configurations ``q``; frames with any NaN give NaN positions."""
-    kin = build(scale(load_model(), height_m, mass_kg))
+    of ``body`` for configurations ``q``; frames with any NaN give NaN positions."""
+    kin = build(body)
     names = sorted(kin.segment_frames)
     index = {name: n for n, name in enumerate(names)}
     bones = sorted(
@@ -86,7 +89,8 @@ def player_payload(
     videos: Sequence[Mapping],
 ) -> dict | None:
     """The player data of one motion read from its per-motion tables, or None when the motion
-    has no reconstruction. ``subject_sizes`` maps subject ids to (height m, mass kg),
+    has no reconstruction. ``subject_sizes`` maps subject ids to (height m, mass kg); the
+    skeleton is the model the motion was reconstructed on (:func:`subject_model`),
     ``object_markers`` object ids to their markers in the object frame (k, 3) m, ``videos`` the
     site's copies of the motion's public videos (``src``, ``sync_offset_s``)."""
     n, rate = motion.get("n_frames"), motion.get("rate_hz")
@@ -100,6 +104,9 @@ def player_payload(
     }
     root = read_columns(motion_dir / "root_poses.parquet")
     angles = read_columns(motion_dir / "joint_angles.parquet")
+    calibration_file = motion_dir / "subject_calibration.parquet"
+    calibration = (pq.read_table(calibration_file) if calibration_file.exists()
+                   else tables.empty("subject_calibration"))
     if root is not None and angles is not None:
         for subject_id in sorted(set(root["subject_id"].tolist())):
             mine = root["subject_id"] == subject_id
@@ -114,10 +121,9 @@ def player_payload(
                 values = np.full(int(n), np.nan)
                 values[angles["frame"][rows]] = angles["angle_rad"][rows]
                 joint_values[joint] = values
-            height, mass = subject_sizes[subject_id]
-            kin_names = build(scale(load_model(), height, mass)).coordinate_names
-            q = configurations(per_root, joint_values, kin_names, picks)
-            names, bones, positions = skeleton(height, mass, q)
+            body = subject_model(*subject_sizes[subject_id], calibration, subject_id)
+            q = configurations(per_root, joint_values, build(body).coordinate_names, picks)
+            names, bones, positions = skeleton(body, q)
             payload["subjects"].append(
                 {"id": subject_id, "segments": names, "bones": bones, "xyz_mm": _mm(positions)}
             )

@@ -1,8 +1,8 @@
 """Release archives of the dataset: planned from the workflow's results, written reproducibly.
 
-A release is a folder (``<results>/release/``) of gzip-compressed tar archives plus two indexes.
-This layout is a stable interface (the site's downloads page reads ``release.json`` and
-``SHA256SUMS``); change it only together with ``RELEASE_FORMAT``::
+A release is a folder (``<results>/release/``) of gzip-compressed tar archives plus indexes.
+This layout is a stable interface (the website's downloads page loads ``release.js`` from
+``../release/`` when it is opened); change it only together with ``RELEASE_FORMAT``::
 
     <stem>-metadata.tar.gz   README.md, LICENSE, CITATION.cff, datapackage.json, croissant.json,
                              views.sql, taxonomy/, tables/<table>.parquet, manifests/metadata.json
@@ -18,6 +18,9 @@ This layout is a stable interface (the site's downloads page reads ``release.jso
                                             "files" (count, manifest included),
                                             "content_bytes" (sum of file sizes),
                                             "motions" (ids; [] for metadata)}]}
+    release.js               window.MOTIONDB_RELEASE = release.json plus "sha256sums" (the
+                             SHA256SUMS text): a script, so that the website shows the release
+                             also when opened from file:// (where pages cannot fetch JSON)
 
 ``<stem>`` is ``<slug of the dataset name>-<version>``; every archive unpacks into ``<stem>/``, so
 archives unpacked into one place form one tree. A manifest is ``{"format": 1, "archive": file,
@@ -60,9 +63,11 @@ from motiondb.dataset import load_dataset_info
 from motiondb.errors import InputError
 from motiondb.io import write_atomic
 from motiondb.paths import TAXONOMY_DIR
+from motiondb.site_index import as_script
 from motiondb.tables import TABLES
 
 RELEASE_FORMAT = 1
+RELEASE_SCRIPT_GLOBAL = "MOTIONDB_RELEASE"  # the variable release.js sets (site/static/release.js)
 MB = 1_000_000
 DEFAULT_PART_MAX_MB = 2000.0  # as config/config.yaml release.part_max_mb
 GZIP_LEVEL = 6
@@ -507,7 +512,8 @@ def sha256sums(written: Mapping[str, tuple[int, str]]) -> str:
 def write_release(
     release: Release, out: str | Path, progress: Callable[[str], None] = lambda _: None
 ) -> dict:
-    """Write the archives, SHA256SUMS and release.json into ``out``; returns release.json.
+    """Write the archives, SHA256SUMS, release.js and release.json into ``out``; returns
+    release.json.
 
     Each file appears atomically; release.json is written last, and archives of an earlier
     release in ``out`` that this one does not contain are removed.
@@ -524,8 +530,11 @@ def write_release(
     for stale in sorted(out.glob("*.tar.gz")):
         if stale.name not in written:
             stale.unlink()
-    write_atomic(out / "SHA256SUMS", sha256sums(written))
+    sums = sha256sums(written)
+    write_atomic(out / "SHA256SUMS", sums)
     index = release_index(release, written)
+    script = as_script(RELEASE_SCRIPT_GLOBAL, {**index, "sha256sums": sums})
+    write_atomic(out / "release.js", script)
     write_atomic(out / "release.json", docs.to_json(index))
     return index
 

@@ -11,14 +11,14 @@ changes touches that motion's page and the indexes only.
 from __future__ import annotations
 
 import filecmp
-import json
 import logging
 import os
 import shutil
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeVar
 
 import jinja2
 import numpy as np
@@ -45,7 +45,8 @@ log = logging.getLogger(__name__)
 
 SITE_DIR = PROJECT_ROOT / "site"
 THREE_JS = SITE_DIR / "node_modules" / "three" / "build" / "three.min.js"
-PAGE_SIZE = 100
+PAGE_SIZE = 100  # motions per list page (motion list, tag, subject and object pages)
+T = TypeVar("T")
 ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
 LEG_JOINTS = ("LHx", "RHx", "LKx", "RKx", "LAx", "RAx")
 ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
@@ -247,33 +248,21 @@ def _analysis_charts(motion_dir: Path) -> list[str | None]:
     return charts
 
 
+def paged(stem: str, items: Sequence[T]) -> Iterator[tuple[str, Sequence[T], int, int]]:
+    """A list split into pages of PAGE_SIZE: (page path, items, number from 1, pages) for
+    ``stem.html``, ``stem.2.html``, ... (ids never contain dots, so these cannot collide)."""
+    pages = max(1, -(-len(items) // PAGE_SIZE))
+    for number in range(1, pages + 1):
+        relative = f"{stem}.html" if number == 1 else f"{stem}.{number}.html"
+        yield relative, items[(number - 1) * PAGE_SIZE : number * PAGE_SIZE], number, pages
+
+
 def support_phases(motion_dir: Path) -> list[dict]:
     """Rows of the motion's support_poses table (empty when absent), by subject and phase."""
     path = motion_dir / "support_poses.parquet"
     if not path.exists():
         return []
     return sorted(read_table(path), key=lambda r: (r["subject_id"], r["phase"]))
-
-
-def _release(results_root: Path) -> dict | None:
-    """The release description and checksums when the release stage has run."""
-    folder = results_root / "release"
-    meta = folder / "release.json"
-    if not meta.is_file():
-        return None
-    try:
-        info = json.loads(meta.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(meta, f"cannot read the release description: {exc}") from None
-    if not isinstance(info, dict):
-        raise InputError(meta, "expected a JSON object")
-    sums = folder / "SHA256SUMS"
-    archives = [a for a in info.get("archives", []) if isinstance(a, dict)]
-    return {
-        "info": {k: v for k, v in info.items() if isinstance(v, (str, int, float))},
-        "archives": sorted(archives, key=lambda a: str(a.get("file", ""))),
-        "sha256sums": sums.read_text(encoding="utf-8") if sums.is_file() else None,
-    }
 
 
 def _videos(record: Mapping) -> list[dict]:
@@ -338,7 +327,7 @@ def build_site(
     player: bool = True,
     tag_queries: bool = True,
 ) -> BuildReport:
-    """Build the website from ``results_root`` (tables, per-motion results, release) into
+    """Build the website from ``results_root`` (tables and per-motion results) into
     ``out``; ``raw_root`` is the raw dataset (its description and public raw files).
 
     A motion whose page cannot be built is logged and listed in the report; the rest of the
@@ -420,26 +409,29 @@ def build_site(
                  subjects=[], objects=[], charts=[], phases=[], videos=[], has_player=False,
                  build_error=str(exc))
 
-    pages = max(1, -(-len(records) // PAGE_SIZE))
-    for number in range(1, pages + 1):
-        page("motions.html" if number == 1 else f"motions-{number}.html", "motions.html",
-             motions=records[(number - 1) * PAGE_SIZE: number * PAGE_SIZE], number=number,
-             pages=pages, subjects=sorted(subjects), objects=sorted(objects))
+    for relative, members, number, pages in paged("motions", records):
+        page(relative, "motions.html", motions=members, number=number, pages=pages,
+             subjects=sorted(subjects), objects=sorted(objects))
     by_tag: dict[str, list[dict]] = {}
     for record in records:
         for node_id in {a for t in record["tags"] for a in (t, *tree.ancestors(t))}:
             by_tag.setdefault(node_id, []).append(record)
-    for node_id, members in sorted(by_tag.items()):
-        page(f"tag/{node_id}.html", "tag.html", node=nodes[node_id], motions=members,
-             ancestors=[nodes[a] for a in reversed(tree.ancestors(node_id))],
-             children=[nodes[c] for c in tree.children(node_id)])
+    for node_id, tagged in sorted(by_tag.items()):
+        for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
+            page(relative, "tag.html", node=nodes[node_id], motions=members, number=number,
+                 pages=pages, ancestors=[nodes[a] for a in reversed(tree.ancestors(node_id))],
+                 children=[nodes[c] for c in tree.children(node_id)])
     page("tree.html", "tree.html", tree_nodes=[nodes[n.id] for n in tree.nodes])
     for subject_id, subject in sorted(subjects.items()):
-        page(f"subject/{subject_id}.html", "subject.html", subject=subject,
-             motions=[r for r in records if subject_id in r["subjects"]])
+        performed = [r for r in records if subject_id in r["subjects"]]
+        for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
+            page(relative, "subject.html", subject=subject, motions=members, total=len(performed),
+                 number=number, pages=pages)
     for object_id, obj in sorted(objects.items()):
-        page(f"object/{object_id}.html", "object.html", obj=obj,
-             motions=[r for r in records if object_id in r["objects"]])
+        used = [r for r in records if object_id in r["objects"]]
+        for relative, members, number, pages in paged(f"object/{object_id}", used):
+            page(relative, "object.html", obj=obj, motions=members, total=len(used),
+                 number=number, pages=pages)
     page("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
          counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
     page("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
@@ -447,8 +439,7 @@ def build_site(
     page("queries.html", "queries.html",
          sql=run_sql_examples(results_root / "tables"),
          tags=tag_query_examples(results_root / "tables", tree) if tag_queries else [])
-    release = _release(results_root)
-    page("downloads.html", "downloads.html", release=release)
+    page("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]
     motion_nodes = [nodes[i] for i in tree.descendants("motion")] if "motion" in tree else []
     page("index.html", "index.html",
@@ -461,8 +452,7 @@ def build_site(
          stats={q: describe([s[q] for s in subjects.values()])
                 for q in ("age_years", "height_m", "mass_kg")},
          motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
-         fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]),
-         release=release)
+         fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
     removed = writer.prune()
     return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(removed),
                        tuple(failed))

@@ -23,6 +23,7 @@ rule release:
     output:
         index=results("release", "release.json"),
         sums=results("release", "SHA256SUMS"),
+        script=results("release", "release.js"),
     params:
         raw=RAW,
         part_max_mb=config["release"]["part_max_mb"],

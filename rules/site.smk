@@ -7,6 +7,7 @@ SITE_PER_MOTION = (
     "ingest.json", "markers.parquet", "force_plates.parquet", "force_sensors.parquet",
     "imu.parquet",
     "root_poses.parquet", "joint_angles.parquet", "fit_frames.parquet", "object_poses.parquet",
+    "subject_calibration.parquet",
     *(f"{name}.parquet" for name in ANALYSED),
 )
 

@@ -18,9 +18,11 @@ import pytest
 import yaml
 
 from motiondb import tables
+from motiondb.calibration import subject_model
 from motiondb.kinematics import build, segment_poses
 from motiondb.model import load_model, scale
 from motiondb.paths import PROJECT_ROOT
+from motiondb.player import player_payload
 from motiondb.plots import Series, line_chart
 from motiondb.site import build_site
 from motiondb.site_index import load_catalog, motion_records
@@ -231,6 +233,32 @@ def test_player_skeleton_matches_ground_truth(site: Path, workflow_results: Path
         assert np.allclose(got, [row.x_m * 1000, row.y_m * 1000, row.z_m * 1000], atol=0.51)
 
 
+def test_player_uses_the_calibrated_model(workflow_results: Path, tmp_path: Path) -> None:
+    motion_dir = tmp_path / "walk_slow"
+    shutil.copytree(workflow_results / "motions" / "walk_slow", motion_dir)
+    motion = next(r for r in pq.read_table(workflow_results / "tables" / "motions.parquet")
+                  .to_pylist() if r["motion_id"] == "walk_slow")
+    sizes = {"s01": (1.62, 55.0)}
+
+    def shank_mm(payload: dict) -> float:
+        (subject,) = payload["subjects"]
+        names = subject["segments"]
+        xyz = np.array(subject["xyz_mm"], dtype=float).reshape(payload["frames"], len(names), 3)
+        return float(np.linalg.norm(xyz[0, names.index("l_hindfoot")]
+                                    - xyz[0, names.index("l_shank")]))
+
+    plain = shank_mm(player_payload(motion_dir, motion, sizes, {}, []))
+    table = tables.to_arrow("subject_calibration", {
+        "motion_id": ["walk_slow"], "subject_id": ["s01"], "quantity": ["segment_scale"],
+        "name": ["shank"], "value": [1.1]})
+    tables.write_table(str(motion_dir / "subject_calibration.parquet"), table)
+    calibrated = shank_mm(player_payload(motion_dir, motion, sizes, {}, []))
+    expected = np.linalg.norm(subject_model(1.62, 55.0, table, "s01").segment("l_hindfoot")
+                              .origin) * 1000
+    assert calibrated == pytest.approx(expected, abs=1.0)  # integer mm
+    assert calibrated == pytest.approx(1.1 * plain, abs=1.5)
+
+
 def test_sql_examples_against_numpy(workflow_results: Path) -> None:
     results = {r["example"].title: r for r in run_sql_examples(workflow_results / "tables")}
     assert all(r["error"] is None for r in results.values())
@@ -303,3 +331,32 @@ def test_three_js_is_vendored_from_the_lock_file(site: Path) -> None:
     assert vendored == (PROJECT_ROOT / "site" / "node_modules" / "three" / "build"
                         / "three.min.js").read_bytes()
     assert f'"{version.split(".")[1]}"'.encode() in vendored  # three's REVISION string
+
+
+def test_long_lists_are_split_into_linked_pages(workflow_results: Path, tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("motiondb.site.PAGE_SIZE", 4)
+    out = tmp_path / "site"
+    build_site(workflow_results, workflow_results / "sample", out, player=False,
+               tag_queries=False)
+    motions = pq.read_table(workflow_results / "tables" / "motions.parquet").to_pylist()
+    tags = pq.read_table(workflow_results / "tables" / "motion_tags.parquet").to_pylist()
+    tree = load_tree()
+    walks = sorted({t["motion_id"] for t in tags
+                    if "walk" in (t["node_id"], *tree.ancestors(t["node_id"]))})
+    performers = pq.read_table(workflow_results / "tables" / "motion_subjects.parquet")
+    subject = sorted({r["motion_id"] for r in performers.to_pylist() if r["subject_id"] == "s01"})
+    for stem, expected in (("motions", sorted(m["motion_id"] for m in motions)),
+                           ("tag/walk", walks), ("subject/s01", subject)):
+        pages = -(-len(expected) // 4)
+        assert pages >= 2, stem
+        listed = []
+        for number in range(1, pages + 1):
+            path = out / (f"{stem}.html" if number == 1 else f"{stem}.{number}.html")
+            html = path.read_text(encoding="utf-8")
+            table = html.split('<table class="motions">', 1)[1].split("</table>", 1)[0]
+            listed += re.findall(r'href="(?:\.\./)?motion/([^"]+)\.html"', table)
+            links = re.findall(r'<nav class="pages">(.*?)</nav>', html, re.S)[0]
+            assert f"<b>{number}</b>" in links and links.count("<a href") == pages - 1, path
+        assert sorted(listed) == expected and len(listed) == len(expected), stem
+        assert not (out / f"{stem}.{pages + 1}.html").exists()

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from motiondb.paths import PROJECT_ROOT
+from motiondb.release import build_release
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARTEFACTS = PROJECT_ROOT / "tmp" / "artefacts" / "site"
@@ -81,7 +82,9 @@ def _shot(page: object, name: str) -> None:
     page.screenshot(path=str(ARTEFACTS / f"{name}.png"), full_page=False)
 
 
-def _walkthrough(browser: object, base: str, label: str) -> None:
+def _walkthrough(browser: object, base: str, label: str, also: tuple[str, ...] = ()) -> None:
+    """Home, motion list, facets, query, motion page, player and a download; no request may go
+    anywhere but below base (and the prefixes in also)."""
     page, requests, errors = _page(browser, base)
     page.goto(f"{base}/index.html")
     assert page.locator("h1").first.inner_text() == "MotionDB synthetic sample"
@@ -132,18 +135,60 @@ def _walkthrough(browser: object, base: str, label: str) -> None:
     download.value.save_as(saved)
     assert saved.read_bytes()[1] == 0x50  # a C3D file: parameter section marker in byte 2
 
-    outside = [u for u in requests if not u.startswith((base, "data:", "blob:"))]
+    outside = [u for u in requests if not u.startswith((base, "data:", "blob:", *also))]
     assert not outside, outside
     assert not errors, errors
     page.close()
 
 
 def test_site_from_file_url(browser: object, site: Path) -> None:
-    _walkthrough(browser, site.resolve().as_uri(), "file")
+    # pages also look for the release beside the site (../release/release.js)
+    release = (site.parent / "release").resolve().as_uri() + "/"
+    _walkthrough(browser, site.resolve().as_uri(), "file", also=(release,))
 
 
 def test_site_from_http_server(browser: object, server: str) -> None:
     _walkthrough(browser, server, "http")
+
+
+def test_downloads_page_shows_the_release_beside_the_site(
+    browser: object, site: Path, workflow_results: Path, tmp_path: Path
+) -> None:
+    results = tmp_path / "results"  # results/site and results/release, as published
+    results.mkdir()
+    (results / "site").symlink_to(site.resolve(), target_is_directory=True)
+    index = build_release(workflow_results, workflow_results / "sample", results / "release",
+                          part_max_mb=15)
+    base = (results / "site").as_uri()
+    page, requests, errors = _page(browser, base)
+    page.goto(f"{base}/downloads.html")
+    rows = page.locator("#release table.files tbody tr")
+    assert rows.count() == len(index["archives"]) >= 2
+    for k, archive in enumerate(index["archives"]):
+        row = rows.nth(k)
+        assert archive["sha256"] in row.inner_text()
+        link = row.locator("a")
+        assert link.inner_text() == archive["file"]
+        assert link.evaluate("a => a.href") == (results / "release" / archive["file"]).as_uri()
+    sums = (results / "release" / "SHA256SUMS").read_text()
+    assert page.locator("#release pre").inner_text().strip() == sums.strip()
+    _shot(page, "downloads-release")
+    page.goto(f"{base}/index.html")
+    summary = page.locator("#release-summary").inner_text()
+    assert index["version"] in summary and f"{len(index['archives'])} archives" in summary
+    assert not errors, errors
+    assert all(u.startswith((base, (results / "release").as_uri())) for u in requests), requests
+    page.close()
+
+
+def test_downloads_page_without_a_release(browser: object, site: Path, tmp_path: Path) -> None:
+    (tmp_path / "site").symlink_to(site.resolve(), target_is_directory=True)
+    base = (tmp_path / "site").as_uri()
+    page, _, errors = _page(browser, base)
+    page.goto(f"{base}/downloads.html")
+    assert "snakemake release" in page.locator("#release").inner_text()
+    assert page.locator("#release table").count() == 0 and not errors
+    page.close()
 
 
 def test_core_browsing_without_javascript(browser: object, site: Path) -> None:

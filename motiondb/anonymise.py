@@ -139,7 +139,7 @@ class FaceDetector:
         return [box for box, _ in self.scored(rgb)]
 
 
-# --- tracking and smoothing ----------------------------------------------------------------------
+# --- following faces between detections ---------------------------------------------------------
 
 
 @dataclass
@@ -279,6 +279,8 @@ def _patch(gray: np.ndarray, box: np.ndarray) -> np.ndarray | None:
         return None
     return gray[y0:y1, x0:x1].copy()
 
+
+# --- tracking and smoothing ----------------------------------------------------------------------
 
 
 def _centre(box: Sequence[float]) -> np.ndarray:

@@ -19,8 +19,8 @@ import pyarrow.parquet as pq
 
 from motiondb import tables
 from motiondb.calibration import subject_model
-from motiondb.kinematics import build
-from motiondb.model import ROOT_JOINTS, BodyModel
+from motiondb.kinematics import Kinematics, build
+from motiondb.model import ROOT_JOINTS
 
 PLAYER_FPS = 25.0
 
@@ -51,10 +51,9 @@ def configurations(
     return q
 
 
-def skeleton(body: BodyModel, q: np.ndarray) -> tuple[list[str], list, list]:
+def skeleton(kin: Kinematics, q: np.ndarray) -> tuple[list[str], list, list]:
     """Segment names, bones (index pairs) and per-frame segment origins (n, segments, 3) in m
-    of ``body`` for configurations ``q``; frames with any NaN give NaN positions."""
-    kin = build(body)
+    of the model ``kin`` for configurations ``q``; frames with any NaN give NaN positions."""
     names = sorted(kin.segment_frames)
     index = {name: n for n, name in enumerate(names)}
     bones = sorted(
@@ -122,8 +121,9 @@ def player_payload(
                 values[angles["frame"][rows]] = angles["angle_rad"][rows]
                 joint_values[joint] = values
             body = subject_model(*subject_sizes[subject_id], calibration, subject_id)
-            q = configurations(per_root, joint_values, build(body).coordinate_names, picks)
-            names, bones, positions = skeleton(body, q)
+            kin = build(body)
+            q = configurations(per_root, joint_values, kin.coordinate_names, picks)
+            names, bones, positions = skeleton(kin, q)
             payload["subjects"].append(
                 {"id": subject_id, "segments": names, "bones": bones, "xyz_mm": _mm(positions)}
             )

@@ -16,7 +16,8 @@ cv2.setNumThreads(1)
 options = dict(params.video)
 web = WebSettings(**{k: options.pop(k) for k in ("max_size_px", "thumbnails") if k in options})
 face_model = options.pop("face_model", "") or None
-options["detect_short_sides_px"] = tuple(options.get("detect_short_sides_px", ()))
+if "detect_short_sides_px" in options:  # a YAML list; Settings holds a tuple
+    options["detect_short_sides_px"] = tuple(options["detect_short_sides_px"])
 summary = json.loads(Path(inputs.summary).read_text())
 try:
     detector = anonymise.FaceDetector(anonymise.find_model(face_model),

@@ -1,12 +1,15 @@
 # MotionDB workflow: raw captures → per-motion results → tables → index → site → release.
 from snakemake.utils import min_version, validate
 
+from motiondb.workflow import coerce_config
+
 min_version("9.0")
 
 
 configfile: "config/config.yaml"
 
 
+coerce_config(config, "config/schemas/config.yaml")  # --config values arrive as text
 validate(config, schema="config/schemas/config.yaml")
 
 
@@ -18,6 +21,7 @@ include: "rules/reconstruct.smk"
 include: "rules/video.smk"
 include: "rules/analysis.smk"
 include: "rules/tables.smk"
+include: "rules/privacy.smk"
 include: "rules/index.smk"
 include: "rules/site.smk"
 include: "rules/release.smk"
@@ -27,3 +31,15 @@ rule all:
     input:
         all_outputs,
     default_target: True
+
+
+onstart:
+    start_run(log)
+
+
+onsuccess:
+    finish_run(log)
+
+
+onerror:
+    report_error(log)

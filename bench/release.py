@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from motiondb.paths import PROJECT_ROOT
+from motiondb.privacy import load_gate
 from motiondb.release import DEFAULT_PART_MAX_MB, check_private, plan_release, write_release
 from motiondb.verify import verify_path
 
@@ -32,7 +33,7 @@ def _timed(function: Callable[[], T]) -> tuple[T, float]:
 
 def _build(results: Path, raw: Path, out: Path, cap: float) -> tuple[dict, dict[str, float]]:
     release, plan_s = _timed(lambda: plan_release(results, raw, part_max_mb=cap))
-    _, scan_s = _timed(lambda: check_private(release, raw))
+    _, scan_s = _timed(lambda: check_private(release, load_gate(raw)))
     index, write_s = _timed(lambda: write_release(release, out))
     return index, {"plan": plan_s, "private scan": scan_s, "write": write_s}
 

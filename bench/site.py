@@ -97,7 +97,7 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
         "frames": (durations * 100).astype(int).tolist(),
         "frames_fitted": (durations * 100).astype(int).tolist(),
         "mean_error_m": errors.tolist(), "worst_frame_error_m": (errors * 1.5).tolist(),
-        "max_error_m": (errors * 3).tolist(), "frames_per_second": [500.0] * n_motions})
+        "max_error_m": (errors * 3).tolist()})
     rows("fit_quality", {"category": ["walk"], "motions": [n_motions],
                          "frames": [int((durations * 100).sum())],
                          "mean_error_m": [float(errors.mean())],

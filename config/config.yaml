@@ -34,9 +34,14 @@ video:
   detect_every: 2
   follow_frames: 30
   face_model: ""
+# Limits of the per-motion jobs: a stage (ingest, reconstruct, analysis, video) that runs longer
+# than stage_timeout_s seconds becomes that motion's failure, the others go on (0: no limit).
+limits:
+  stage_timeout_s: 7200
 # Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
-# YYYY-MM-DD (empty: the latest motion date). Version, name and license come from dataset.yaml.
+# YYYY-MM-DD (empty: the day of SOURCE_DATE_EPOCH, else of the build, UTC). Version, name and
+# license come from dataset.yaml.
 release:
   part_max_mb: 2000
   date: ""

@@ -246,7 +246,10 @@ def select_frames(
     if len(candidates) < count:
         candidates = scanned[pelvis_ok & (counts[scanned] >= needed)]
     if len(candidates) == 0:
-        raise MotionDBError("no frame sees enough markers for calibration")
+        best = int(counts.max(initial=0))
+        raise MotionDBError(
+            f"no frame sees enough markers for calibration: at least {needed} of the {m} "
+            f"markers including 3 of the pelvis are needed, the best of {n} frames sees {best}")
     local = np.full((len(candidates), m, 3), np.nan)
     for i, k in enumerate(candidates):
         seen = visible[k, pelvis]

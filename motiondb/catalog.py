@@ -6,27 +6,20 @@ table lists every file with its visibility so that later stages publish only pub
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb import tables
 from motiondb.dataset import DatasetInfo, ObjectModel, Subject, load_object, load_subject
 from motiondb.errors import InputError
+from motiondb.io import sha256
+from motiondb.stage import StageStatus, read_status
 from motiondb.taxonomy import Tree
-
-
-def sha256(path: str | Path) -> str:
-    """SHA-256 hex digest of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _rows(name: str, rows: Sequence[Mapping]) -> pa.Table:
@@ -104,15 +97,36 @@ def _metadata_tables(
     }
 
 
+def c3d_visibility(summary: Mapping) -> str | None:
+    """Visibility of a motion's C3D file, which its derived data inherit (None: unknown)."""
+    files = (summary.get("spec") or {}).get("files", [])
+    return next((f["visibility"] for f in files if f["kind"] == "c3d"), None)
+
+
+def motion_outcome(statuses: Sequence[StageStatus]) -> tuple[str, str | None, str | None]:
+    """(status, failed stage, error) of a motion from its stages in pipeline order."""
+    failed = next((s for s in statuses if s.status == "failed"), None)
+    if failed is None:
+        return "ok", None, None
+    return "failed", failed.stage, failed.error
+
+
 def _motion_rows(
-    summary: Mapping, results_root: Path, raw_root: Path, per_motion: Mapping[str, Path]
+    summary: Mapping,
+    statuses: Sequence[StageStatus],
+    results_root: Path,
+    raw_root: Path,
+    per_motion: Mapping[str, Path],
 ) -> dict[str, list[dict]]:
-    """Rows of the motion-level tables for one motion's ingestion summary."""
+    """Rows of the motion-level tables for one motion's ingestion summary and stage statuses.
+
+    Only public files are listed; derived files inherit the visibility of the C3D file."""
     spec = summary.get("spec") or {}
     motion_id = summary["motion_id"]
-    ok = summary["status"] == "ok"
     entities = summary.get("entities", [])
     analog_channels = summary.get("analog_channels", [])
+    status, failed_stage, error = motion_outcome(statuses)
+    visibility = c3d_visibility(summary)
     rows: dict[str, list[dict]] = {
         "motions": [
             {
@@ -121,8 +135,10 @@ def _motion_rows(
                 "institution_id": spec.get("institution"),
                 "project_id": spec.get("project"),
                 "comment": spec.get("comment"),
-                "status": summary["status"],
-                "error": summary.get("error"),
+                "status": status,
+                "failed_stage": failed_stage,
+                "error": error,
+                "data_visibility": visibility,
                 "rate_hz": summary.get("rate_hz"),
                 "n_frames": summary.get("n_frames"),
                 "duration_s": summary.get("duration_s"),
@@ -133,7 +149,11 @@ def _motion_rows(
                 or any(unit == "N" for unit in analog_channels),
                 "has_imu": bool(summary.get("rows", {}).get("imu")),
             }
-        ]
+        ],
+        "motion_stages": [
+            {"motion_id": motion_id, "stage": s.stage, "status": s.status, "error": s.error}
+            for s in statuses
+        ],
     }
     facts = {(e["kind"], e["id"]): e for e in entities}
     rows["motion_subjects"] = [
@@ -160,10 +180,12 @@ def _motion_rows(
     files = []
     c3d_path = None
     for f in spec.get("files", []):
-        source = raw_root / "motions" / motion_id / f["path"]
         relative = f"raw/motions/{motion_id}/{f['path']}"
         if f["kind"] == "c3d":
             c3d_path = relative
+        if f["visibility"] != "public":
+            continue
+        source = raw_root / "motions" / motion_id / f["path"]
         files.append(
             {
                 "motion_id": motion_id,
@@ -175,7 +197,7 @@ def _motion_rows(
                 "originated_from": None,
             }
         )
-    if ok:
+    if summary["status"] == "ok" and visibility == "public":
         for name, path in sorted(per_motion.items()):
             derived = "derived/" + path.relative_to(results_root).as_posix()
             files.append(
@@ -193,21 +215,37 @@ def _motion_rows(
     return rows
 
 
+def _public_frames(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
+    """The rows of a motion's per-motion table that may be published: frame data only when
+    the C3D file is public, videos only when the video is."""
+    if name == "videos":
+        return table.filter(pc.equal(table["visibility"], "public"))
+    return table if visibility == "public" else table.slice(0, 0)
+
+
+def _motion_failure(motion_id: str, error: str) -> tuple[dict, list[StageStatus]]:
+    """Summary and statuses of a motion whose results cannot be read back."""
+    status = StageStatus(motion_id, "ingest", "failed", error)
+    return {"motion_id": motion_id, "status": "failed", "error": error}, [status]
+
+
 def build_tables(
     raw_root: str | Path,
     results_root: str | Path,
     info: DatasetInfo,
     summaries: Sequence[Path],
+    statuses: Mapping[str, Sequence[Path]],
     per_motion: Mapping[str, Sequence[Path]],
     tree: Tree,
 ) -> tuple[dict[str, pa.Table], list[dict]]:
-    """All dataset tables and the list of failed motions (motion id, error).
+    """All dataset tables and the list of failures (motion id or None, stage, error).
 
-    ``summaries`` are the motions' ``ingest.json`` files; ``per_motion`` maps each per-motion
-    table name to the motions' Parquet files (same order as ``summaries``).
+    ``summaries`` are the motions' ``ingest.json`` files; ``statuses`` maps each later stage to
+    the motions' status files and ``per_motion`` each per-motion table name to the motions'
+    Parquet files (both in the order of ``summaries``). A motion whose files cannot be read
+    back is that motion's failure; the others are unaffected.
     """
     raw_root, results_root = Path(raw_root), Path(results_root)
-    loaded = [json.loads(Path(p).read_text()) for p in summaries]
     subject_ids = sorted(p.stem for p in (raw_root / "subjects").glob("*.yaml"))
     object_ids = sorted({p.stem for p in (raw_root / "objects").glob("*.yaml")})
     subjects, objects, failures = [], [], []
@@ -215,24 +253,40 @@ def build_tables(
         try:
             subjects.append(load_subject(raw_root, subject_id))
         except InputError as exc:
-            failures.append({"motion_id": None, "error": str(exc)})
+            failures.append({"motion_id": None, "stage": "metadata", "error": str(exc)})
     for object_id in object_ids:
         try:
             objects.append(load_object(raw_root, object_id))
         except InputError as exc:
-            failures.append({"motion_id": None, "error": str(exc)})
+            failures.append({"motion_id": None, "stage": "metadata", "error": str(exc)})
     out = _metadata_tables(info, subjects, objects)
     collected: dict[str, list[dict]] = {}
-    for i, summary in enumerate(loaded):
+    frames: dict[str, list[pa.Table]] = {name: [] for name in per_motion}
+    for i, summary_path in enumerate(summaries):
         paths = {name: Path(files[i]) for name, files in per_motion.items()}
-        for name, rows in _motion_rows(summary, results_root, raw_root, paths).items():
-            collected.setdefault(name, []).extend(rows)
-        if summary["status"] != "ok":
-            failures.append({"motion_id": summary["motion_id"], "error": summary.get("error")})
-    for name in ("motions", "motion_subjects", "motion_objects", "motion_tags", "files"):
+        motion_id = Path(summary_path).parent.name
+        try:
+            summary = json.loads(Path(summary_path).read_text(encoding="utf-8"))
+            stages = [read_status(summary_path)] + [read_status(files[i])
+                                                    for files in statuses.values()]
+            rows = _motion_rows(summary, stages, results_root, raw_root, paths)
+            visibility = c3d_visibility(summary)
+            tables_of = {name: _public_frames(name, pq.read_table(path), visibility)
+                         for name, path in paths.items()}
+        except (OSError, ValueError, KeyError, TypeError, pa.ArrowException) as exc:
+            summary, stages = _motion_failure(motion_id, f"results cannot be read back: {exc}")
+            rows = _motion_rows(summary, stages, results_root, raw_root, {})
+            tables_of = {}
+        for name, table_rows in rows.items():
+            collected.setdefault(name, []).extend(table_rows)
+        for name, table in tables_of.items():
+            frames[name].append(table)
+        failures += [{"motion_id": s.motion_id, "stage": s.stage, "error": s.error}
+                     for s in stages if s.status == "failed"]
+    for name in ("motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags",
+                 "files"):
         out[name] = _rows(name, collected.get(name, []))
-    for name, files in per_motion.items():
-        parts = [pq.read_table(f) for f in files]
+    for name, parts in frames.items():
         out[name] = (
             pa.concat_tables(parts).cast(tables.TABLES[name].schema)
             if parts

@@ -456,7 +456,7 @@ class _YamlLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-def _read_yaml(path: Path) -> Any:
+def read_yaml(path: Path) -> Any:
     """The YAML document in `path`; InputError naming the line for unreadable files."""
     try:
         text = path.read_text(encoding="utf-8")
@@ -567,7 +567,7 @@ def _validator(name: str) -> jsonschema.Draft202012Validator:
 def _checked_document(path: Path, schema: str) -> dict[str, Any]:
     """The document in `path`, valid against `schema` with finite numbers, else DatasetError."""
     try:
-        doc = _read_yaml(path)
+        doc = read_yaml(path)
     except InputError as exc:
         raise DatasetError([exc]) from None
     if doc is None:

@@ -8,17 +8,19 @@ motion and goes on with the others.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
-from motiondb import c3d, tables, video
-from motiondb.dataset import MotionSpec, ObjectModel, load_motion
+from motiondb import c3d, privacy, tables, video
+from motiondb.dataset import MotionSpec, ObjectModel, Subject, load_motion
 from motiondb.errors import InputError
+from motiondb.io import sha256
 from motiondb.objects import layout_warning
 
 _IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")
@@ -42,6 +44,7 @@ class MotionIngest:
     videos: tuple[dict, ...] = ()
     analog_units: tuple[str, ...] = ()
     tables: dict[str, pa.Table] = field(default_factory=dict)
+    withheld: tuple[dict, ...] = ()
 
     def summary(self) -> dict:
         """JSON-ready summary (no arrays)."""
@@ -58,6 +61,7 @@ class MotionIngest:
             "analog_channels": list(self.analog_units),
             "spec": self.spec.public_dict() if self.spec else None,
             "rows": {name: t.num_rows for name, t in sorted(self.tables.items())},
+            "withheld": list(self.withheld),
         }
 
 
@@ -66,15 +70,63 @@ PER_MOTION_TABLES = (
 )
 
 
-def _failed(
+def failed_ingest(
     motion_id: str, error: InputError | str, spec: MotionSpec | None = None
 ) -> MotionIngest:
+    """The result of a motion whose ingestion failed: status, error, empty tables."""
     empty = {name: tables.empty(name) for name in PER_MOTION_TABLES}
     return MotionIngest(motion_id, "failed", str(error), spec, tables=empty)
 
 
 def _norm_prefix(prefix: str) -> str:
     return prefix.strip().rstrip(":").strip()
+
+
+def _shares_labels(labels: list[str], marker_set: tuple[str, ...]) -> bool:
+    """Whether any label is in the marker set (case-insensitively, as marker set detection)."""
+    return bool({label.upper() for label in labels} & {label.upper() for label in marker_set})
+
+
+def _prefix_error(
+    recording: c3d.C3DRecording,
+    spec: MotionSpec,
+    index: int,
+    mine: list[str],
+    owner: list[str | None],
+    marker_sets: Mapping[str, tuple[str, ...]],
+) -> InputError | None:
+    """Why ``subjects[index]``, whose marker labels ``mine`` (those with its prefix) share no
+    label with its marker set, has the wrong prefix: markers of a prefix no subject declares
+    match a marker set. None when none does."""
+    subject = spec.subjects[index]
+    declared = {_norm_prefix(s.prefix) for s in spec.subjects}
+    groups: dict[str, list[str]] = {}
+    for prefix, label, entity in zip(recording.prefixes, recording.labels, owner, strict=True):
+        if entity is None and _norm_prefix(prefix) not in declared:
+            groups.setdefault(prefix, []).append(label)
+    matches = {p: c3d.detect_marker_set(labels, marker_sets) for p, labels in groups.items()}
+    found = {p: match for p, match in matches.items() if match.name is not None}
+    if not found:
+        return None
+    best = max(found, key=lambda p: (found[p].name == subject.marker_set, len(found[p].matched)))
+    own = (
+        f"its {len(mine)} markers with prefix {json.dumps(subject.prefix)} share no label "
+        f"with marker set {subject.marker_set!r}"
+        if mine
+        else f"no marker label carries its prefix {json.dumps(subject.prefix)}"
+    )
+    others = "; ".join(
+        f"prefix {json.dumps(p)}: {len(groups[p])} markers, best marker set "
+        f"{m.name} ({len(m.matched)} matched)"
+        for p, m in found.items()
+    )
+    return InputError(
+        spec.folder / "motion.yaml",
+        f"subject {subject.id}: in {spec.c3d.path}, {own}, but labels with other prefixes "
+        f"match a marker set ({others}); write prefix: {json.dumps(best)} under "
+        f"subjects[{index}] in motions/{spec.id}/motion.yaml",
+        field=f"subjects[{index}].prefix",
+    )
 
 
 def assign_markers(
@@ -84,7 +136,12 @@ def assign_markers(
     marker_sets: Mapping[str, tuple[str, ...]],
 ) -> tuple[list[str | None], list[dict], list[str]]:
     """Entity (subject or object id) of every marker column, per-entity facts and warnings
-    (including near-symmetric object marker layouts, whose poses are ambiguous)."""
+    (including near-symmetric object marker layouts, whose poses are ambiguous).
+
+    Raises InputError (motion.yaml, ``subjects[i].prefix``) when a subject's markers share no
+    label with its marker set while markers of a prefix no subject declares match one: the
+    prefix is missing or wrong (CMU and HDM05 files prefix every label, ``TakeoMonday:LFHD``).
+    """
     owner: list[str | None] = [None] * len(recording.labels)
     facts: list[dict] = []
     warnings: list[str] = []
@@ -106,7 +163,7 @@ def assign_markers(
         facts.append(
             {"kind": "object", "id": obj.id, "prefix": obj.prefix, "n_markers": len(found)}
         )
-    for subject in spec.subjects:
+    for index, subject in enumerate(spec.subjects):
         mine = [
             i
             for i, p in enumerate(recording.prefixes)
@@ -115,13 +172,18 @@ def assign_markers(
         for i in mine:
             owner[i] = subject.id
         labels = [recording.labels[i] for i in mine]
+        if not _shares_labels(labels, marker_sets.get(subject.marker_set, ())):
+            error = _prefix_error(recording, spec, index, labels, owner, marker_sets)
+            if error is not None:
+                raise error
         match = c3d.detect_marker_set(labels, marker_sets)
         if not mine:
             warnings.append(f"subject {subject.id}: no markers with prefix {subject.prefix!r}")
         elif match.name != subject.marker_set:
+            best = "no known marker set" if match.name is None else f"{match.name!r} best"
             warnings.append(
                 f"subject {subject.id}: declared marker set {subject.marker_set!r} "
-                f"but the labels match {match.name!r} best"
+                f"but the labels match {best}"
             )
         expected = set(marker_sets.get(subject.marker_set, ()))
         missing = sorted(expected - set(labels))
@@ -134,7 +196,7 @@ def assign_markers(
         if unknown:
             warnings.append(
                 f"subject {subject.id}: markers not in {subject.marker_set} "
-                "(kept): " + ", ".join(unknown)
+                "(kept): " + ", ".join(map(c3d.printable, unknown))
             )
         facts.append(
             {
@@ -147,7 +209,7 @@ def assign_markers(
             }
         )
     stray = [
-        f"{p}:{label}" if p else label
+        c3d.printable(f"{p}:{label}" if p else label)
         for p, label, o in zip(recording.prefixes, recording.labels, owner, strict=True)
         if o is None
     ]
@@ -360,15 +422,25 @@ def ingest_motion(
     resolve_tag: Callable[[str], str] | None,
     marker_sets: Mapping[str, tuple[str, ...]],
     object_model: Callable[[str], ObjectModel],
+    subject: Callable[[str], Subject],
 ) -> MotionIngest:
     """Validate and read one motion of the raw dataset at ``root``.
 
-    ``object_model(object_id)`` gives an object's model (marker names and positions).
+    ``object_model(object_id)`` gives an object's model (marker names and positions),
+    ``subject(subject_id)`` a subject (its private values must not be in the motion's public
+    metadata or files: such a motion fails, see :func:`privacy_findings`).
     """
     try:
         spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
     except InputError as exc:
-        return _failed(motion_id, exc)
+        return failed_ingest(motion_id, exc)
+    withheld = withheld_files(spec)
+    gate = privacy.Gate([v for s in spec.subjects
+                         for v in privacy.private_values_of(s.id, subject(s.id).private)])
+    leaks = privacy_findings(spec, gate)
+    if leaks:  # nothing of the motion's metadata is kept: it would publish the value
+        failure = failed_ingest(motion_id, "privacy gate: " + "; ".join(map(str, leaks)))
+        return replace(failure, withheld=withheld)
     try:
         recording = c3d.read_c3d(spec.c3d.source)
         owner, entities, warnings = assign_markers(
@@ -376,7 +448,7 @@ def ingest_motion(
         )
         videos, video_warnings = _videos(spec, recording.duration_s)
     except InputError as exc:
-        return _failed(motion_id, exc, spec)
+        return replace(failed_ingest(motion_id, exc, spec), withheld=withheld)
     produced = {
         "markers": markers_table(motion_id, recording, owner),
         "analog": analog_table(motion_id, recording),
@@ -399,4 +471,31 @@ def ingest_motion(
         tuple(videos),
         recording.analog.units,
         produced,
+        withheld,
     )
+
+
+def withheld_files(spec: MotionSpec) -> tuple[dict, ...]:
+    """Path (as the files table writes it) and SHA-256 of the motion's files that must never
+    be published as they are: those not public, static trials, and every recorded video
+    (published only anonymised)."""
+    files = [*spec.files, *(s.static_trial for s in spec.subjects if s.static_trial)]
+    return tuple(
+        {"path": f"raw/motions/{spec.id}/{f.path}", "sha256": sha256(f.source)}
+        for f in sorted(files, key=lambda f: f.path)
+        if f.visibility != "public" or f.kind == "video"
+    )
+
+
+def privacy_findings(spec: MotionSpec, gate: privacy.Gate) -> list[privacy.Finding]:
+    """Private values of the motion's subjects in its public metadata (comment, file paths,
+    camera names) or in the bytes of its public raw files (C3D parameters such as
+    ``SUBJECTS:NAMES``, force and IMU files); recorded videos are published only anonymised."""
+    where = f"motions/{spec.id}/motion.yaml"
+    findings = gate.check_text(f"{where}: comment", spec.comment or "")
+    for index, file in enumerate(spec.files):
+        findings += gate.check_text(f"{where}: files[{index}]",
+                                    f"{file.path} {file.camera or ''}")
+        if file.visibility == "public" and file.kind != "video":
+            findings += gate.check_file(f"motions/{spec.id}/{file.path}", file.source)
+    return findings

@@ -30,7 +30,9 @@ returns exactly the metres given and read → write → read exactly the metres 
 deterministic (same motions → same bytes). What the formats cannot hold is not written:
 
 * a marker with any NaN coordinate is missing in that frame (read back as all NaN), and a
-  marker missing in every frame disappears;
+  marker missing in every frame disappears; a frame whose root pose or joint angles hold NaN
+  (not fitted) has no ``ModelPose`` or ``Kinematic`` measurement (MMM 2.0; the sensors keep
+  their own time steps);
 * legacy files carry no markers and no sensor streams (writing a motion with sensor streams
   as legacy is an error), MMM 2.0 files no CoM, angular momentum or joint velocities
   and accelerations: those arrays are left out when writing the other format;
@@ -871,6 +873,8 @@ def _motion_lines_v2(m: MMMMotion) -> list[str]:
     if m.pose_times_s.shape[0]:
         data = []
         for t, p, r in zip(m.pose_times_s, m.root_position_m, m.root_rpy_rad, strict=True):
+            if not (np.isfinite(p).all() and np.isfinite(r).all()):
+                continue  # a frame that was not fitted has no pose
             data += _measurement(
                 t,
                 [
@@ -891,7 +895,8 @@ def _motion_lines_v2(m: MMMMotion) -> list[str]:
         ]
         data = []
         for t, row in zip(m.joint_times_s, m.joint_angles_rad[:, start:stop], strict=True):
-            data += _measurement(t, [_element(6, "JointPosition", _row(row))])
+            if np.isfinite(row).all():  # a frame that was not fitted has no joint angles
+                data += _measurement(t, [_element(6, "JointPosition", _row(row))])
         sensors += _sensor("Kinematic", configuration, data)
         start = stop
     if m.marker_names or m.marker_times_s.shape[0]:

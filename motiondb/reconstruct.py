@@ -14,11 +14,19 @@ import pyarrow as pa
 from motiondb import tables
 from motiondb.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.dataset import load_object, load_subject
+from motiondb.errors import MotionDBError
 from motiondb.ik import FrameFit, IKOptions, Solver
 from motiondb.kinematics import Kinematics, build
 from motiondb.mmmxml import MMMMotion, SensorStream
 from motiondb.model import ROOT_JOINTS, load_marker_sets, load_model, scale
 from motiondb.objects import ObjectFit, fit_object
+
+MODEL_FILE = "model/mmm.urdf"
+"""The MMM reference model (1 m, 1 kg; scaled by each motion's ModelProcessorConfig) in a
+release, relative to its root; motion files (``motions/<id>/motion.xml``) name it from there."""
+OBJECT_FILE = "objects/{object_id}.urdf"
+"""An object's model in a release, relative to its root (its mesh beside it)."""
+_FROM_MOTION = "../../"
 
 RECONSTRUCTION_TABLES = (
     "root_poses",
@@ -75,9 +83,12 @@ def fit_subject(
     marker_model = load_marker_sets()[marker_set]
     calibration = None
     if calibrate_subject:
-        calibration = calibrate(
-            body, marker_model, markers, rate_hz, options=CalibrationOptions(ik=options)
-        )
+        try:
+            calibration = calibrate(
+                body, marker_model, markers, rate_hz, options=CalibrationOptions(ik=options)
+            )
+        except MotionDBError as exc:
+            raise MotionDBError(f"subject {subject_id} ({marker_set} markers): {exc}") from exc
         body, marker_model = calibration.body, calibration.markers
     kin = build(body, marker_model)
     solver = Solver(kin, options)
@@ -148,7 +159,6 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
             "mean_error_m": [float(np.nanmean(fit.mean_error_m)) if fitted.any() else None],
             "worst_frame_error_m": [float(np.nanmax(fit.mean_error_m)) if fitted.any() else None],
             "max_error_m": [float(np.nanmax(fit.max_error_m)) if fitted.any() else None],
-            "frames_per_second": [n / result.seconds if result.seconds > 0 else None],
         },
     )
     return {
@@ -157,6 +167,17 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
         "fit_frames": quality,
         "fit_summary": summary,
     }
+
+
+def fit_problems(fits: Sequence[SubjectFit]) -> list[str]:
+    """Why a reconstruction is unusable: subjects of which no frame could be fitted."""
+    return [
+        f"subject {fit.subject_id}: no frame fitted (0 of {len(fit.fit.fitted)}; at most "
+        f"{int(np.max(fit.fit.markers_used, initial=0))} of its {len(fit.kin.marker_names)} "
+        "markers seen in a frame, half are needed)"
+        for fit in fits
+        if not fit.fit.fitted.any()
+    ]
 
 
 def calibration_table(motion_id: str, result: SubjectFit) -> pa.Table:
@@ -312,7 +333,7 @@ def mmm_motions(
                 joint_angles_rad=q[:, joints],
                 marker_names=names,
                 markers_m=observed,
-                model_path="mmm.xml",
+                model_path=_FROM_MOTION + MODEL_FILE,
                 height_m=body.height,
                 mass_kg=body.mass,
                 sensor_streams=streams if index == 0 else (),
@@ -328,7 +349,7 @@ def mmm_motions(
                 root_rpy_rad=fit.rpy_rad,
                 marker_names=names,
                 markers_m=observed,
-                model_path=f"objects/{fit.object_id}.xml",
+                model_path=_FROM_MOTION + OBJECT_FILE.format(object_id=fit.object_id),
             )
         )
     return motions

@@ -5,7 +5,9 @@ This layout is a stable interface (the website's downloads page loads ``release.
 ``../release/`` when it is opened); change it only together with ``RELEASE_FORMAT``::
 
     <stem>-metadata.tar.gz   README.md, LICENSE, CITATION.cff, datapackage.json, croissant.json,
-                             views.sql, taxonomy/, tables/<table>.parquet, manifests/metadata.json
+                             views.sql, taxonomy/, tables/<table>.parquet, model/mmm.urdf (the
+                             MMM model at 1 m, 1 kg, named by every motion.xml), objects/<id>.urdf
+                             and their meshes, manifests/metadata.json
     <stem>-data-<NN>.tar.gz  whole motions, in motion-id order: motions/<id>/motion.xml (MMM XML),
                              motions/<id>/video/<name>.mp4 (anonymised videos, where made; they
                              replace the public raw videos), raw/motions/<id>/<file> (public raw
@@ -32,10 +34,11 @@ capped.
 
 Reproducible: entries sorted by path, mtime the release date (00:00 UTC), uid/gid 0 with empty
 owner names, mode 0644, PAX format, gzip level 6 with mtime 0 and no file name. The release date
-is ``release.date`` from the configuration or else the latest motion date (never the clock).
-Only files marked public reach an archive, and before writing, every file (string columns of
-Parquet files, the bytes of all others) is checked not to contain any subject's ``private``
-value; a hit stops the release with an error naming the file, the subject and the field.
+is ``release.date`` from the configuration, else the day of ``SOURCE_DATE_EPOCH``, else the day
+of the build (UTC): set one of the first two to rebuild a release byte for byte on another day.
+Only files marked public reach an archive, and before writing, every member passes the privacy
+gate (:mod:`motiondb.privacy`): a subject's private value or a withheld file's bytes stop the
+release with an error naming the archive, the member (table, column, row) and the subject.
 """
 
 from __future__ import annotations
@@ -50,21 +53,23 @@ import tarfile
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
-import yaml
 
 from motiondb import release_docs as docs
-from motiondb.catalog import sha256
 from motiondb.dataset import load_dataset_info
 from motiondb.errors import InputError
-from motiondb.io import write_atomic
+from motiondb.io import sha256, write_atomic
+from motiondb.model import load_model, scale
 from motiondb.paths import TAXONOMY_DIR
+from motiondb.privacy import Gate, load_gate, require_clean
+from motiondb.reconstruct import MODEL_FILE, OBJECT_FILE
 from motiondb.site_index import as_script
 from motiondb.tables import TABLES
+from motiondb.urdf import object_urdf, to_urdf
 
 RELEASE_FORMAT = 1
 RELEASE_SCRIPT_GLOBAL = "MOTIONDB_RELEASE"  # the variable release.js sets (site/static/release.js)
@@ -76,7 +81,6 @@ _BLOCK = 512
 _HEADER_ALLOWANCE = 3 * _BLOCK  # tar header plus a PAX header for long or non-ASCII names
 _RECORD = 20 * _BLOCK
 _DATE = re.compile(r"^\d{4}-\d{2}-\d{2}$")
-_MIN_PRIVATE_LENGTH = 3
 
 
 @dataclass(frozen=True)
@@ -206,16 +210,20 @@ def _with_manifest(
     return Archive(file, kind, part, ordered, tuple(motions))
 
 
-def release_date(motions: pa.Table, configured: str | None = None) -> str:
-    """The release date: the configured one, else the latest motion date (YYYY-MM-DD)."""
+def release_date(configured: str | None = None, environ: Mapping[str, str] = os.environ) -> str:
+    """The release date (YYYY-MM-DD, UTC): the configured one, else the day of
+    ``SOURCE_DATE_EPOCH`` (reproducible builds), else today: the day of publication."""
     if configured:
         if not _DATE.match(configured):
             raise InputError(None, f"{configured!r}: expected YYYY-MM-DD", field="release.date")
         return configured
-    dates = [d for d in motions.column("date").to_pylist() if d and _DATE.match(d)]
-    if not dates:
-        raise InputError(None, "no motion has a date; set release.date", field="release.date")
-    return max(dates)
+    epoch = environ.get("SOURCE_DATE_EPOCH", "").strip()
+    if epoch:
+        if not epoch.isdigit():
+            raise InputError(None, f"{epoch!r}: expected seconds since 1970",
+                             field="SOURCE_DATE_EPOCH")
+        return datetime.fromtimestamp(int(epoch), UTC).date().isoformat()
+    return datetime.now(UTC).date().isoformat()
 
 
 def _check_table(name: str, path: Path) -> None:
@@ -263,24 +271,24 @@ def _public_raw(row: Mapping, raw: Path) -> Member:
 
 
 def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
-    """Per motion ingested ok, in id order: its MMM XML and its public raw files.
+    """Per motion processed ok, in id order: its MMM XML (when its capture data are public)
+    and its public raw files.
 
     Raw files come from the files table (their sizes and checksums must still match it). When
     the motion has a ``video/`` folder (rules/video.smk, motiondb.webvideo), its raw videos are
     never shipped: for each public raw video ``<path>``, the anonymised ``video/<name>.mp4``
     (``<name>``: ``<path>`` without suffix, '/' as '_') is, where it was made.
     """
-    motions = _read_table(results, "motions")
+    motions = _read_table(results, "motions").to_pylist()
     files = _read_table(results, "files").to_pylist()
-    ok = sorted(m for m, s in zip(motions["motion_id"].to_pylist(),
-                                  motions["status"].to_pylist(), strict=True) if s == "ok")
     groups = []
-    for motion in ok:
+    for motion, public in sorted((m["motion_id"], m["data_visibility"] == "public")
+                                 for m in motions if m["status"] == "ok"):
         folder = results / "motions" / motion
         xml = folder / "motion.xml"
         if not xml.exists():
             raise InputError(xml, "missing: the motion was ingested but not reconstructed")
-        members = [file_member(f"motions/{motion}/motion.xml", xml)]
+        members = [file_member(f"motions/{motion}/motion.xml", xml)] if public else []
         anonymised = (folder / "video").is_dir()
         rows = sorted((r for r in files if r["motion_id"] == motion
                        and r["path"].startswith("raw/") and r["visibility"] == "public"),
@@ -296,6 +304,26 @@ def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
                 members.append(file_member(f"motions/{motion}/video/{video.name}", video))
         groups.append((motion, sorted(members, key=lambda m: m.path)))
     return groups
+
+
+def model_members(results: Path, raw: Path) -> list[Member]:
+    """The models the MMM XML files name (:data:`motiondb.reconstruct.MODEL_FILE`,
+    :data:`~motiondb.reconstruct.OBJECT_FILE`): the MMM reference model normalised to 1 m and
+    1 kg as URDF, and per object a URDF with its markers and its mesh beside it."""
+    members = [bytes_member(MODEL_FILE, to_urdf(scale(load_model(), 1.0, 1.0)))]
+    markers: dict[str, list[tuple[str, tuple[float, float, float]]]] = {}
+    for row in _read_table(results, "object_markers").to_pylist():
+        markers.setdefault(row["object_id"], []).append(
+            (row["marker"], (row["x_m"], row["y_m"], row["z_m"])))
+    for row in sorted(_read_table(results, "objects").to_pylist(), key=lambda r: r["object_id"]):
+        urdf = object_urdf(row["object_id"], row["mesh"], sorted(markers.get(row["object_id"], [])),
+                           row["mass_kg"])
+        path = OBJECT_FILE.format(object_id=row["object_id"])
+        members.append(bytes_member(path, urdf))
+        mesh = f"{Path(path).parent.as_posix()}/{row['mesh']}"
+        if mesh not in {m.path for m in members}:
+            members.append(file_member(mesh, raw / "objects" / row["mesh"]))
+    return members
 
 
 def taxonomy_members(folder: Path = TAXONOMY_DIR) -> list[Member]:
@@ -314,7 +342,7 @@ def plan_release(
     """Plan a release from a workflow results folder and its raw dataset (nothing is written)."""
     results, raw = Path(results), Path(raw)
     info = load_dataset_info(raw)
-    day = release_date(_read_table(results, "motions"), date)
+    day = release_date(date)
     stem = f"{docs.slug(info.name)}-{info.version}"
     tables = table_members(results)
     parts = pack_parts(motion_groups(results, raw), int(part_max_mb * MB))
@@ -335,7 +363,7 @@ def plan_release(
         "views.sql": docs.views_sql(info, published),
     }
     metadata_file = f"{stem}-metadata.tar.gz"
-    fixed = [m for _, m in tables] + taxonomy_members(taxonomy)
+    fixed = [m for _, m in tables] + taxonomy_members(taxonomy) + model_members(results, raw)
     count = len(fixed) + len(generated) + 1
     generated["README.md"] = docs.readme(
         info, day, stem, published, docs.ArchiveSummary(metadata_file, count), summaries
@@ -352,79 +380,18 @@ def plan_release(
                    part_max_mb, tuple(archives))
 
 
-def private_values(raw: str | Path) -> list[tuple[str, str, str]]:
-    """(subject, field, value) of every text value under the subjects' ``private`` fields."""
-    found = []
-    for path in sorted((Path(raw) / "subjects").glob("*.yaml")):
-        try:
-            private = (yaml.safe_load(path.read_text()) or {}).get("private") or {}
-        except (OSError, yaml.YAMLError, AttributeError) as exc:
-            raise InputError(path, f"unreadable subject file: {exc}") from exc
-        stack: list[tuple[str, object]] = [("private", private)]
-        while stack:
-            where, value = stack.pop()
-            if isinstance(value, Mapping):
-                stack += [(f"{where}.{k}", v) for k, v in value.items()]
-            elif isinstance(value, list):
-                stack += [(f"{where}[{i}]", v) for i, v in enumerate(value)]
-            elif isinstance(value, str) and len(value.strip()) >= _MIN_PRIVATE_LENGTH:
-                found.append((path.stem, where, value.strip()))
-    return sorted(found)
-
-
-def _parquet_strings(handle: io.BufferedIOBase) -> Iterable[str]:
-    parquet = pq.ParquetFile(handle)
-    schema = parquet.schema_arrow
-    text = [f.name for f in schema if pa.types.is_string(f.type)
-            or pa.types.is_large_string(f.type)]
-    if text:
-        table = parquet.read(columns=text)
-        for column in table.itercolumns():
-            yield from (v for v in pc.unique(column).to_pylist() if v)
-    for key, value in (schema.metadata or {}).items():
-        yield key.decode(errors="replace")
-        yield value.decode(errors="replace")
-
-
-def _contains(handle: io.BufferedIOBase, needles: Sequence[bytes]) -> int | None:
-    """Index of the first needle found in the stream (ASCII case-insensitive), or None."""
-    overlap = max(len(n) for n in needles) - 1
-    tail = b""
-    for block in iter(lambda: handle.read(1 << 20), b""):
-        window = tail + block.lower()
-        for i, needle in enumerate(needles):
-            if needle in window:
-                return i
-        tail = window[-overlap:] if overlap else b""
-    return None
-
-
-def find_private(member: Member, values: Sequence[tuple[str, str, str]]) -> tuple[str, str] | None:
-    """(subject, field) of a private value the member contains, or None.
-
-    Parquet files are searched in their text columns and metadata, others in their bytes.
-    """
-    if not values:
-        return None
-    needles = [v.lower().encode() for _, _, v in values]
-    with member.open() as handle:
-        hit = _contains(handle, needles)
-        if hit is None and member.path.endswith(".parquet"):
-            handle.seek(0)
-            text = "\n".join(_parquet_strings(handle)).encode()
-            hit = _contains(io.BytesIO(text), needles)
-    return None if hit is None else values[hit][:2]
-
-
-def check_private(release: Release, raw: str | Path) -> None:
-    """Raise InputError when any archived file contains a subject's private value."""
-    values = private_values(raw)
+def check_private(release: Release, gate: Gate) -> None:
+    """Raise :class:`~motiondb.privacy.PrivacyError` listing every archive member that holds
+    a subject's private value or the bytes of a withheld file (:mod:`motiondb.privacy`)."""
+    findings = []
     for archive in release.archives:
         for member in archive.members:
-            hit = find_private(member, values)
-            if hit:
-                raise InputError(member.source or member.path,
-                                 f"contains subject {hit[0]}'s {hit[1]}; not publishable")
+            where = f"{archive.file}: {member.path}"
+            if member.source is not None:
+                findings += gate.check_file(where, member.source)
+            else:
+                findings += gate.check_bytes(where, member.data or b"")
+    require_clean(findings)
 
 
 class _HashingReader(io.RawIOBase):
@@ -548,8 +515,12 @@ def build_release(
     date: str | None = None,
     progress: Callable[[str], None] = lambda _: None,
 ) -> dict:
-    """Plan, check for private values, and write a release; returns release.json."""
+    """Plan, pass through the privacy gate, and write a release; returns release.json.
+
+    The gate knows the withheld files from the workflow's ``reports/privacy.json`` when the
+    results have one."""
     release = plan_release(results, raw, part_max_mb=part_max_mb, date=date)
-    check_private(release, raw)
+    report = Path(results) / "reports" / "privacy.json"
+    check_private(release, load_gate(raw, report if report.is_file() else None))
     return write_release(release, out, progress)
 

@@ -29,6 +29,7 @@ from motiondb.io import write_atomic
 from motiondb.paths import PROJECT_ROOT
 from motiondb.player import player_payload, read_columns
 from motiondb.plots import Series, line_chart
+from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
 from motiondb.site_index import (
     as_script,
     describe,
@@ -54,9 +55,13 @@ ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
 
 @dataclass
 class SiteWriter:
-    """Writes files below ``root`` only when their bytes change; remembers what it produced."""
+    """Writes files below ``root`` only when their bytes change; remembers what it produced.
+
+    Every file passes the privacy ``gate`` first: a finding raises
+    :class:`~motiondb.privacy.PrivacyError` and the file is not written."""
 
     root: Path
+    gate: Gate = field(default_factory=Gate)
     written: list[str] = field(default_factory=list)
     unchanged: list[str] = field(default_factory=list)
     produced: set[str] = field(default_factory=set)
@@ -64,6 +69,7 @@ class SiteWriter:
     def write(self, relative: str, content: str | bytes) -> None:
         """Write ``content`` to ``root/relative`` unless the file already holds exactly it."""
         data = content.encode() if isinstance(content, str) else content
+        require_clean(self.gate.check_bytes(f"site/{relative}", data))
         target = self.root / relative
         self.produced.add(relative)
         if target.is_file() and target.stat().st_size == len(data) and target.read_bytes() == data:
@@ -74,6 +80,7 @@ class SiteWriter:
 
     def copy(self, relative: str, source: Path) -> None:
         """Copy ``source`` to ``root/relative`` unless an identical copy is already there."""
+        require_clean(self.gate.check_file(f"site/{relative}", source))
         target = self.root / relative
         self.produced.add(relative)
         if target.is_file() and filecmp.cmp(source, target, shallow=False):
@@ -257,6 +264,14 @@ def paged(stem: str, items: Sequence[T]) -> Iterator[tuple[str, Sequence[T], int
         yield relative, items[(number - 1) * PAGE_SIZE : number * PAGE_SIZE], number, pages
 
 
+def frames_published(record: Mapping) -> bool:
+    """Whether a motion's frame data (markers, reconstruction, analysis) may be shown: its
+    capture data are public and its reconstruction succeeded."""
+    reconstructed = any(s["stage"] == "reconstruct" and s["status"] == "ok"
+                        for s in record["stages"])
+    return record["data_visibility"] == "public" and reconstructed
+
+
 def support_phases(motion_dir: Path) -> list[dict]:
     """Rows of the motion's support_poses table (empty when absent), by subject and phase."""
     path = motion_dir / "support_poses.parquet"
@@ -326,24 +341,27 @@ def build_site(
     static: Path = SITE_DIR / "static",
     player: bool = True,
     tag_queries: bool = True,
+    gate: Gate | None = None,
 ) -> BuildReport:
     """Build the website from ``results_root`` (tables and per-motion results) into
     ``out``; ``raw_root`` is the raw dataset (its description and public raw files).
 
     A motion whose page cannot be built is logged and listed in the report; the rest of the
     site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
-    the tag query examples (scale benchmarks).
+    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``
+    (default: the private values of the raw dataset's subjects); a finding stops the build.
     """
     results_root, raw_root, out = Path(results_root), Path(raw_root), Path(out)
     tree = tree or load_tree()
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
-    catalog = load_catalog(results_root / "tables", optional=(*ANALYSIS_TABLES, "videos"))
+    catalog = load_catalog(results_root / "tables",
+                           optional=(*ANALYSIS_TABLES, "videos", "motion_stages"))
     info = load_dataset_info(raw_root)
     records = motion_records(catalog, tree)
     counts = tag_counts(records, tree)
     env = environment(templates)
-    writer = SiteWriter(out)
+    writer = SiteWriter(out, gate if gate is not None else Gate(private_values(raw_root)))
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
                     "depth": tree.depth(n.id), "count": counts[n.id],
                     "description": n.description} for n in tree.nodes}
@@ -387,7 +405,8 @@ def build_site(
                     writer.copy(f"files/{file['path']}", source)
             videos = [v for v in _videos(record) if v["src"] in writer.produced]
             has_player = False
-            if player and record["status"] == "ok":
+            frames = frames_published(record)
+            if player and frames:
                 payload = player_payload(
                     motion_dir, record, sizes,
                     {k: np.array(v) for k, v in object_markers.items()},
@@ -399,9 +418,11 @@ def build_site(
             page(f"motion/{motion_id}.html", "motion.html", motion=record,
                  subjects=[subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
                  objects=[objects.get(o, {"object_id": o}) for o in record["objects"]],
-                 charts=motion_charts(motion_dir) if record["status"] == "ok" else [],
-                 phases=support_phases(motion_dir),
+                 charts=motion_charts(motion_dir) if frames else [],
+                 phases=support_phases(motion_dir) if frames else [],
                  videos=videos, has_player=has_player)
+        except PrivacyError:
+            raise  # never a page with a private value: the build stops
         except (MotionDBError, OSError, ValueError, KeyError) as exc:
             log.error("motion %s: page not built: %s", motion_id, exc)
             failed.append((motion_id, str(exc)))

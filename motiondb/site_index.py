@@ -17,6 +17,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
+from motiondb.stage import STAGES
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (
@@ -101,6 +102,7 @@ def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
     objects = _group(catalog.table("motion_objects"), "motion_id")
     tags = _group(catalog.table("motion_tags"), "motion_id")
     fits = _group(catalog.table("fit_summary"), "motion_id")
+    stages = _group(catalog.table("motion_stages"), "motion_id")
     files = _group(public_files(catalog), "motion_id")
     records = []
     for motion in sorted(catalog.table("motions"), key=lambda m: m["motion_id"]):
@@ -119,6 +121,7 @@ def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
                 "objects": sorted(o["object_id"] for o in objects.get(motion_id, [])),
                 "tags": node_ids,
                 "fit": fit,
+                "stages": sorted(stages.get(motion_id, []), key=lambda s: STAGES.index(s["stage"])),
                 "fit_error_m": max(errors) if complete else None,
                 "files": sorted(files.get(motion_id, []), key=lambda f: f["path"]),
             }

@@ -141,8 +141,13 @@ TABLES = {
                 _c("institution_id", _S, "institution"),
                 _c("project_id", _S, "project"),
                 _c("comment", _S, "free text"),
-                _c("status", _S, "ok or failed (see error)", False),
-                _c("error", _S, "why ingestion failed, naming the file"),
+                _c("status", _S, "ok, or failed when a stage failed (see failed_stage, error)",
+                   False),
+                _c("failed_stage", _S, "first stage that failed: ingest, reconstruct, analysis, "
+                   "video or privacy (motion_stages has every stage)"),
+                _c("error", _S, "why that stage failed, naming the file"),
+                _c("data_visibility", _S, "visibility of the motion's capture data (its C3D file) "
+                   "and of everything derived from it: only public frame data is published"),
                 _c("rate_hz", _F, "marker frame rate, Hz"),
                 _c("n_frames", _I, "number of marker frames"),
                 _c("duration_s", _F, "capture duration, s"),
@@ -151,6 +156,18 @@ TABLES = {
                 _c("has_video", _B, "at least one video"),
                 _c("has_force", _B, "force plates or force sensor channels"),
                 _c("has_imu", _B, "IMU channels"),
+            ),
+        ),
+        Table(
+            "motion_stages",
+            "Outcome of every per-motion stage (a failure in one motion is that motion's).",
+            ("motion_id", "stage"),
+            (
+                MOTION,
+                _c("stage", _S, "ingest, reconstruct, analysis or video", False),
+                _c("status", _S, "ok, failed, or skipped (an earlier stage failed, nothing to do)",
+                   False),
+                _c("error", _S, "why it failed or was skipped, naming the file"),
             ),
         ),
         Table(
@@ -352,7 +369,6 @@ TABLES = {
                 _c("mean_error_m", _F, "mean over frames of the per-frame mean marker error, m"),
                 _c("worst_frame_error_m", _F, "mean marker error of the worst frame, m"),
                 _c("max_error_m", _F, "largest single marker error, m"),
-                _c("frames_per_second", _F, "solver speed, frames/s (one core)"),
             ),
         ),
         Table(
@@ -493,7 +509,7 @@ TABLES = {
                 _c("camera", _S, "camera name from motion.yaml"),
                 _c("visibility", _S, "public, protected or internal (only public is published)"),
                 _c("sync_offset_s", _F, "video time minus capture time, s"),
-                _c("status", _S, "ok or failed (see error)", False),
+                _c("status", _S, "ok, failed or skipped (no face detector); see error", False),
                 _c("error", _S, "why the video could not be processed, naming the file"),
                 _c("path", _S, "anonymised MP4 below the results folder; null unless published"),
                 _c("poster", _S, "poster JPEG below the results folder; null unless published"),

@@ -1,4 +1,4 @@
-"""URDF export of a (scaled) body model.
+"""URDF export of a (scaled) body model and of rigid objects.
 
 The root becomes three prismatic joints (x, y, z) and three revolute joints (yaw about z, pitch
 about y, roll about x) from a massless ``world`` link, so that pinocchio's URDF parser yields the
@@ -10,6 +10,7 @@ the link after its last joint, and each marker a massless link on a fixed joint.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -128,5 +129,27 @@ def to_urdf(body: BodyModel, markers: MarkerSet | None = None) -> str:
             f"marker_{marker.name}",
             np.array(marker.offset) * segment.marker_scale,
         )
+    ET.indent(robot)
+    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
+
+
+def object_urdf(
+    object_id: str,
+    mesh: str,
+    markers: Sequence[tuple[str, tuple[float, float, float]]],
+    mass_kg: float | None = None,
+) -> str:
+    """URDF text of a rigid object: one link ``object_id`` whose visual and collision geometry
+    is ``mesh`` (a path relative to the URDF file), with its mass when known, and each marker
+    (name, position in the object frame, m) a massless link on a fixed joint."""
+    robot = ET.Element("robot", name=object_id)
+    _link(robot, object_id, mass_kg or 0.0)
+    link = robot.find("link")
+    for element in ("visual", "collision"):
+        geometry = ET.SubElement(ET.SubElement(link, element), "geometry")
+        ET.SubElement(geometry, "mesh", filename=mesh)
+    for name, position in markers:
+        _link(robot, f"marker_{name}")
+        _joint(robot, f"marker_{name}_joint", "fixed", object_id, f"marker_{name}", position)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"

@@ -23,8 +23,8 @@ from pathlib import Path, PurePosixPath
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from motiondb.catalog import sha256
 from motiondb.errors import InputError
+from motiondb.io import sha256
 from motiondb.tables import TABLES
 
 _SPECIAL = {

@@ -29,8 +29,9 @@ import numpy as np
 from PIL import Image
 
 from motiondb import anonymise, video
-from motiondb.catalog import sha256
 from motiondb.errors import InputError
+from motiondb.io import sha256
+from motiondb.stage import StageStatus
 
 POSTER_QUALITY = 90
 THUMBS_QUALITY = 85
@@ -291,7 +292,7 @@ def motion_videos(
         elif names.count(name) > 1:
             row["error"] = f"{source}: another video of the motion has the output name {name}"
         elif isinstance(detector, anonymise.DetectorUnavailable):
-            row["error"] = str(detector)
+            row["status"], row["error"] = "skipped", str(detector)
         else:
             try:
                 made = process_video(source, out_dir, name, file["visibility"] == "public",
@@ -302,6 +303,16 @@ def motion_videos(
                 row.update(_published(made, out_dir, motion_id))
         rows.append(row)
     return rows
+
+
+def video_status(motion_id: str, rows: Sequence[dict]) -> StageStatus:
+    """The video stage's outcome from its rows: failed when a video failed (the first one's
+    error), skipped when videos were not made for want of a face detector, else ok."""
+    for outcome in ("failed", "skipped"):
+        row = next((r for r in rows if r["status"] == outcome), None)
+        if row is not None:
+            return StageStatus(motion_id, "video", outcome, f"video {row['video']}: {row['error']}")
+    return StageStatus(motion_id, "video", "ok")
 
 
 def _published(made: WebVideo, out_dir: Path, motion_id: str) -> dict:

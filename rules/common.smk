@@ -1,7 +1,12 @@
 # Helpers shared by the rules: paths derived from the configuration and the motion list.
 import os
 
+import sys
+
 import yaml
+
+from motiondb.stage import STAGES
+from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
 
 
 wildcard_constraints:
@@ -93,14 +98,20 @@ VIDEO = ("videos",)
 PER_MOTION = INGESTED + RECONSTRUCTED + ANALYSED + VIDEO
 TABLES = (
     "institutions", "projects", "subjects", "anthropometrics", "objects", "object_markers",
-    "motions", "motion_subjects", "motion_objects", "motion_tags", "files", *PER_MOTION,
-    "fit_quality",
+    "motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags", "files",
+    *PER_MOTION, "fit_quality",
 )
 
 
 def motion_summaries(wildcards):
     """Every motion's ingestion summary."""
     return [results("motions", m, "ingest.json") for m in motion_ids()]
+
+
+def motion_statuses(wildcards):
+    """Every motion's status files of the stages after ingestion (<stage>.json), stage by
+    stage (ingestion's status is in its summary)."""
+    return [results("motions", m, f"{stage}.json") for stage in STAGES[1:] for m in motion_ids()]
 
 
 def motion_tables(wildcards):
@@ -126,9 +137,41 @@ def all_outputs(wildcards):
         results("model", "mmm.urdf"),
         results("model", "mmm.osim"),
         *[results("tables", f"{name}.parquet") for name in TABLES],
-        results("reports", "ingest.json"),
+        results("reports", "run.json"),
         results("index", "motiondb.duckdb"),
         *[results("motions", m, "motion.xml") for m in motion_ids()],
         results("site", "index.html"),
         *[results("motions", m, "video") for m in motion_ids()],
     ]
+
+
+# Locks (motiondb.workflow): this process shares the checkout's lock while it lives; Snakemake
+# lock files of runs that were killed are removed; a run that executes jobs holds the results
+# folder, so that a second checkout cannot write into it at the same time.
+WORKDIR_LOCK, STALE_LOCKS = share_workdir()
+if STALE_LOCKS:
+    print(f"MotionDB: removed {len(STALE_LOCKS)} Snakemake lock file(s) of a run that was "
+          "killed (no other run of this checkout is alive)", file=sys.stderr)
+RESULTS_LOCK = []
+
+
+def start_run(log):
+    """Before the first job: hold the results folder."""
+    RESULTS_LOCK.append(hold_results(results(), os.getcwd()))
+
+
+def finish_run(log):
+    """After the last job: the summary; exit status 1 when a motion failed (the other
+    outputs are complete)."""
+    text, failed = run_summary(results("reports", "run.json"))
+    if text:
+        print(text, file=sys.stderr)
+    if failed:
+        sys.exit(1)
+
+
+def report_error(log):
+    """When a job failed (not a motion's recorded failure: a bug, a kill, the disk)."""
+    hint = disk_hint(results())
+    print("MotionDB: a job failed; the error is above and in the job's log below "
+          f"{results('logs')}" + (f"; {hint}" if hint else ""), file=sys.stderr)

@@ -5,8 +5,11 @@ rule index:
     input:
         tables=[results("tables", f"{name}.parquet") for name in TABLES],
         tree="taxonomy/motion_description_tree.yaml",
+        privacy=results("reports", "privacy.json"),
     output:
         results("index", "motiondb.duckdb"),
+    params:
+        raw=RAW,
     log:
         results("logs", "index.log"),
     conda:

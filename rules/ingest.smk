@@ -15,6 +15,7 @@ rule ingest_motion:
         events=results("motions", "{motion}", "events.parquet"),
     params:
         raw=RAW,
+        timeout_s=config["limits"]["stage_timeout_s"],
     log:
         results("logs", "ingest", "{motion}.log"),
     conda:

@@ -15,8 +15,10 @@ rule reconstruct_motion:
         object_poses=results("motions", "{motion}", "object_poses.parquet"),
         subject_calibration=results("motions", "{motion}", "subject_calibration.parquet"),
         mmm=results("motions", "{motion}", "motion.xml"),
+        status=results("motions", "{motion}", "reconstruct.json"),
     params:
         raw=RAW,
+        timeout_s=config["limits"]["stage_timeout_s"],
         ik=config["ik"],
     log:
         results("logs", "reconstruct", "{motion}.log"),

@@ -20,6 +20,7 @@ rule release:
         metadata=metadata_files,
         taxonomy=sorted(glob.glob("taxonomy/*")),
         templates=sorted(glob.glob("config/release/*")),
+        privacy=results("reports", "privacy.json"),
     output:
         index=results("release", "release.json"),
         sums=results("release", "SHA256SUMS"),

@@ -22,6 +22,7 @@ rule site:
         templates=sorted(glob.glob("site/templates/*.html")),
         static=sorted(glob.glob("site/static/*")),
         three="site/node_modules/three/build/three.min.js",
+        privacy=results("reports", "privacy.json"),
     output:
         index=results("site", "index.html"),
     params:

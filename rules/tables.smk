@@ -5,11 +5,12 @@ rule tables:
     input:
         metadata=metadata_files,
         summaries=motion_summaries,
+        statuses=motion_statuses,
         per_motion=motion_tables,
     output:
         tables=[results("tables", f"{name}.parquet") for name in TABLES],
-        report=results("reports", "ingest.json"),
-        failures=results("reports", "ingest_failures.csv"),
+        report=results("reports", "run.json"),
+        failures=results("reports", "failures.csv"),
     params:
         raw=RAW,
         names=TABLES,

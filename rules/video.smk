@@ -8,8 +8,10 @@ rule video_motion:
     output:
         table=results("motions", "{motion}", "videos.parquet"),
         folder=directory(results("motions", "{motion}", "video")),
+        status=results("motions", "{motion}", "video.json"),
     params:
         raw=RAW,
+        timeout_s=config["limits"]["stage_timeout_s"],
         video=config.get("video", {}),
     log:
         results("logs", "video", "{motion}.log"),

@@ -4,28 +4,40 @@ import json
 from pathlib import Path
 
 import pyarrow.parquet as pq
-from _logging import configure_logging
+from _helpers import configure_logging, motion_stage
 
 from motiondb import tables
 from motiondb.analysis_tables import ANALYSIS_TABLES, analyse_from_raw
-from motiondb.errors import MotionDBError
+from motiondb.stage import StageStatus, read_status, write_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 summary = json.loads(Path(inputs.summary).read_text())
-reconstruction = {
-    name: pq.read_table(inputs[name])
-    for name in ("root_poses", "joint_angles", "object_poses", "subject_calibration")
-}
-try:
-    produced, results = analyse_from_raw(params.raw, summary, reconstruction)
-except MotionDBError as exc:  # this motion's tables stay empty; the others are unaffected
-    log.error("motion %s: analysis failed: %s", summary["motion_id"], exc)
-    produced, results = {name: tables.empty(name) for name in ANALYSIS_TABLES}, []
+motion_id = summary["motion_id"]
+reconstructed = read_status(inputs.reconstruct_status)
+
+
+def work():
+    reconstruction = {
+        name: pq.read_table(inputs[name])
+        for name in ("root_poses", "joint_angles", "object_poses", "subject_calibration")
+    }
+    return analyse_from_raw(params.raw, summary, reconstruction)
+
+
+if reconstructed.status != "ok":
+    done, status = None, StageStatus(motion_id, "analysis", "skipped",
+                                     f"reconstruction {reconstructed.status}")
+else:
+    done, status = motion_stage(snakemake, "analysis", work, log)  # noqa: F821
+produced, results = done or ({name: tables.empty(name) for name in ANALYSIS_TABLES}, [])
 for name in ANALYSIS_TABLES:
     tables.write_table(output[name], produced[name])
+write_status(output.status, status)
 for result in results:
     phases = [p for p in result.phases if p.kind == "double_support"]
     log.info("motion %s subject %s: %d support phases (%d double support), %d contact frames",
-             summary["motion_id"], result.subject_id, len(result.phases), len(phases),
+             motion_id, result.subject_id, len(result.phases), len(phases),
              int(result.contacts.in_contact.sum()))
+if status.status != "ok":
+    log.error("motion %s: analysis %s: %s", motion_id, status.status, status.error)

@@ -2,7 +2,7 @@
 
 import json
 
-from _logging import configure_logging
+from _helpers import configure_logging
 
 from motiondb.commands.model import model_report
 from motiondb.io import write_atomic

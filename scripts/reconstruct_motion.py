@@ -5,28 +5,48 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
-from _logging import configure_logging
+from _helpers import configure_logging, motion_stage
 
 from motiondb import tables
 from motiondb.ik import IKOptions
 from motiondb.mmmxml import write_mmm
-from motiondb.reconstruct import RECONSTRUCTION_TABLES, reconstruct_from_raw
+from motiondb.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_from_raw
+from motiondb.stage import StageStatus, write_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 ik = params.ik
 options = IKOptions(solver=ik["solver"], joint_set=ik["joint_set"], weights=ik["marker_weights"])
 summary = json.loads(Path(inputs.summary).read_text())
-produced, motions, fits = reconstruct_from_raw(
-    params.raw, summary, pq.read_table(inputs.markers), options, ik["calibrate"],
-    ik["object_max_gap_s"], pq.read_table(inputs.sensor_frames),
-)
+motion_id = summary["motion_id"]
+
+
+def work():
+    produced, motions, fits = reconstruct_from_raw(
+        params.raw, summary, pq.read_table(inputs.markers), options, ik["calibrate"],
+        ik["object_max_gap_s"], pq.read_table(inputs.sensor_frames),
+    )
+    write_mmm(output.mmm, motions)
+    return produced, fits
+
+
+if summary["status"] != "ok":
+    done, status = None, StageStatus(motion_id, "reconstruct", "skipped", "ingestion failed")
+else:
+    done, status = motion_stage(snakemake, "reconstruct", work, log)  # noqa: F821
+produced, fits = done or ({name: tables.empty(name) for name in RECONSTRUCTION_TABLES}, [])
+if done is None:
+    write_mmm(output.mmm, [])
+elif problems := fit_problems(fits):
+    status = StageStatus(motion_id, "reconstruct", "failed", "; ".join(problems))
 for name in RECONSTRUCTION_TABLES:
     tables.write_table(output[name], produced[name])
-write_mmm(output.mmm, motions)
+write_status(output.status, status)
 for fit in fits:
     fitted = fit.fit.fitted
     error_mm = 1e3 * np.nanmean(fit.fit.mean_error_m) if fitted.any() else float("nan")
     log.info("motion %s subject %s: %d/%d frames fitted, mean marker error %.1f mm, %.0f frames/s",
-             summary["motion_id"], fit.subject_id, fitted.sum(), fitted.size, error_mm,
+             motion_id, fit.subject_id, fitted.sum(), fitted.size, error_mm,
              fitted.size / max(fit.seconds, 1e-9))
+if status.status != "ok":
+    log.error("motion %s: reconstruction %s: %s", motion_id, status.status, status.error)

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from _logging import configure_logging
+from _helpers import configure_logging
 
 from motiondb.release import build_release
 

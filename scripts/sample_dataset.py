@@ -1,6 +1,6 @@
 """Snakemake entry point: write the bundled synthetic sample dataset."""
 
-from _logging import configure_logging
+from _helpers import configure_logging
 
 from motiondb.sample import write_sample
 

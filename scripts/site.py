@@ -2,14 +2,16 @@
 
 from pathlib import Path
 
-from _logging import configure_logging
+from _helpers import configure_logging
 
+from motiondb.privacy import load_gate
 from motiondb.site import build_site
 
 log = configure_logging(snakemake)  # noqa: F821
 params, output = snakemake.params, snakemake.output  # noqa: F821
 site = Path(output.index).parent  # <results>/site/index.html
-report = build_site(site.parent, Path(params.raw), site)
+report = build_site(site.parent, Path(params.raw), site,
+                    gate=load_gate(params.raw, snakemake.input.privacy))  # noqa: F821
 log.info("site: %d files written, %d unchanged, %d removed", len(report.written),
          len(report.unchanged), len(report.removed))
 for motion_id, error in report.failed:

@@ -1,16 +1,16 @@
-"""Snakemake entry point: dataset-wide tables and the ingestion report."""
+"""Snakemake entry point: dataset-wide tables and the run report (every failure, by stage)."""
 
 import csv
 import io
 import json
-from pathlib import Path
 
-from _logging import configure_logging
+from _helpers import configure_logging
 
 from motiondb import tables
 from motiondb.catalog import build_tables
 from motiondb.dataset import load_dataset_info
 from motiondb.io import write_atomic
+from motiondb.stage import STAGES
 from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821
@@ -18,9 +18,10 @@ inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # 
 n = len(inputs.summaries)
 per_motion = {name: inputs.per_motion[i * n : (i + 1) * n]
               for i, name in enumerate(params.per_motion)}
-results_root = Path(output.report).parents[1]  # <results>/reports/ingest.json
+statuses = {stage: inputs.statuses[i * n : (i + 1) * n] for i, stage in enumerate(STAGES[1:])}
+results_root = snakemake.config["results"]  # noqa: F821
 built, failures = build_tables(params.raw, results_root, load_dataset_info(params.raw),
-                               inputs.summaries, per_motion, load_tree())
+                               inputs.summaries, statuses, per_motion, load_tree())
 for name, path in zip(params.names, output.tables, strict=True):
     tables.write_table(path, built[name])
 motions = built["motions"].to_pylist()
@@ -34,9 +35,10 @@ report = {
 write_atomic(output.report, json.dumps(report, indent=1) + "\n")
 buffer = io.StringIO()
 writer = csv.writer(buffer, lineterminator="\n")
-writer.writerow(["motion_id", "error"])
-writer.writerows([f["motion_id"] or "", f["error"]] for f in failures)
+writer.writerow(["motion_id", "stage", "error"])
+writer.writerows([f["motion_id"] or "", f["stage"], f["error"]] for f in failures)
 write_atomic(output.failures, buffer.getvalue())
 log.info("tables: %d motions, %d ok, %d failed", n, report["ok"], len(report["failed"]))
 for failure in failures:
-    log.error("FAILED %s: %s", failure["motion_id"] or "metadata", failure["error"])
+    log.error("FAILED %s [%s]: %s", failure["motion_id"] or "metadata", failure["stage"],
+              failure["error"])

@@ -1,14 +1,17 @@
 """Snakemake entry point: anonymised web videos, posters and thumbnails of one motion."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
-from _logging import configure_logging
+from _helpers import configure_logging, motion_stage, public_roots
 
 from motiondb import anonymise, tables
 from motiondb.errors import MotionDBError
-from motiondb.webvideo import WebSettings, motion_videos
+from motiondb.io import sha256
+from motiondb.stage import StageStatus, public_message, write_status
+from motiondb.webvideo import WebSettings, motion_videos, video_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
@@ -19,16 +22,40 @@ face_model = options.pop("face_model", "") or None
 if "detect_short_sides_px" in options:  # a YAML list; Settings holds a tuple
     options["detect_short_sides_px"] = tuple(options["detect_short_sides_px"])
 summary = json.loads(Path(inputs.summary).read_text())
-try:
-    detector = anonymise.FaceDetector(anonymise.find_model(face_model),
-                                      anonymise.Settings(**options))
-except MotionDBError as exc:  # no video of this motion is published; the workflow goes on
-    detector = anonymise.DetectorUnavailable(str(exc))
-Path(output.folder).mkdir(parents=True, exist_ok=True)
-rows = motion_videos(params.raw, summary, output.folder, detector, web)
-columns = {f.name: [r.get(f.name) for r in rows] for f in tables.TABLES["videos"].schema}
+motion_id = summary["motion_id"]
+
+
+def work():
+    try:
+        detector = anonymise.FaceDetector(anonymise.find_model(face_model),
+                                          anonymise.Settings(**options))
+    except MotionDBError as exc:  # no video of this motion is published; the workflow goes on
+        detector = anonymise.DetectorUnavailable(str(exc))
+    Path(output.folder).mkdir(parents=True, exist_ok=True)
+    return motion_videos(params.raw, summary, output.folder, detector, web)
+
+
+if summary["status"] != "ok":
+    rows, status = [], StageStatus(motion_id, "video", "skipped", "ingestion failed")
+    Path(output.folder).mkdir(parents=True, exist_ok=True)
+else:
+    rows, status = motion_stage(snakemake, "video", work, log)  # noqa: F821
+    Path(output.folder).mkdir(parents=True, exist_ok=True)
+    roots = public_roots(snakemake)  # noqa: F821
+    for row in rows or []:
+        row["error"] = row.get("error") and public_message(row["error"], roots)
+    status = video_status(motion_id, rows) if rows is not None else status
+columns = {f.name: [r.get(f.name) for r in rows or []] for f in tables.TABLES["videos"].schema}
 tables.write_table(output.table, tables.to_arrow("videos", columns))
-for row in rows:
+# unblurred transcodes are withheld, unless identical to their published version (no face)
+published = {r["sha256"] for r in rows or [] if r.get("path")}
+internal = sorted(p for p in (Path(output.folder) / "internal").rglob("*") if p.is_file())
+withheld = tuple(
+    {"path": f"derived/motions/{motion_id}/video/{p.relative_to(output.folder)}", "sha256": digest}
+    for p in internal if (digest := sha256(p)) not in published
+)
+write_status(output.status, replace(status, withheld=withheld))
+for row in rows or []:
     if row["status"] == "ok":
         log.info("motion %s video %s: %d frames, faces in %d of %d analysed, %d blurred",
                  row["motion_id"], row["video"], row["frames"], row["frames_with_faces"],

@@ -15,8 +15,8 @@ import yaml
 from PIL import Image
 
 from motiondb import anonymise, webvideo
-from motiondb.catalog import sha256
 from motiondb.errors import InputError
+from motiondb.io import sha256
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
 FACES = Path(__file__).parent / "data" / "reference_video_faces.yaml"

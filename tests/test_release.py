@@ -11,6 +11,8 @@ import json
 import re
 import tarfile
 import xml.etree.ElementTree as ET
+from dataclasses import replace
+from datetime import UTC, datetime
 from pathlib import Path
 
 import duckdb
@@ -26,20 +28,32 @@ from conftest import snakemake
 
 from motiondb import cli
 from motiondb.errors import InputError
+from motiondb.privacy import PrivacyError, load_gate
 from motiondb.release import (
     MB,
     archive_bound,
     build_release,
     bytes_member,
-    find_private,
+    check_private,
     manifest,
     motion_groups,
     pack_parts,
-    private_values,
+    plan_release,
+    release_date,
     write_archive,
 )
 from motiondb.tables import TABLES, to_arrow, write_table
 from motiondb.verify import safe_extract, verify_path, verify_tree
+
+RELEASE_DATE = "2021-06-01"
+
+
+def test_release_date_is_the_day_of_publication() -> None:
+    assert release_date("2020-02-29") == "2020-02-29"
+    assert release_date(None, {"SOURCE_DATE_EPOCH": "1700000000"}) == "2023-11-14"
+    assert release_date(None, {}) == datetime.now(UTC).date().isoformat()
+    with pytest.raises(InputError, match="YYYY-MM-DD"):
+        release_date("29.02.2020")
 
 
 def _sha(path: Path) -> str:
@@ -60,7 +74,8 @@ def release_dir(
 ) -> Path:
     """A release of the sample, data parts capped at ``cap_mb``."""
     out = tmp_path_factory.mktemp("release") / "a"
-    build_release(workflow_results, workflow_results / "sample", out, part_max_mb=cap_mb)
+    build_release(workflow_results, workflow_results / "sample", out, part_max_mb=cap_mb,
+                  date=RELEASE_DATE)
     return out
 
 
@@ -84,7 +99,7 @@ def test_same_inputs_give_identical_bytes(
 ) -> None:
     again = tmp_path / "b"
     code = cli.main(["release", "--results", str(workflow_results), "--out", str(again),
-                     "--part-max-mb", str(cap_mb)])
+                     "--part-max-mb", str(cap_mb), "--date", RELEASE_DATE])
     assert code == 0
     first = sorted(p.name for p in release_dir.iterdir())
     assert first == sorted(p.name for p in again.iterdir())
@@ -101,7 +116,7 @@ def test_index_checksums_and_parts(
     motions = pq.read_table(workflow_results / "tables" / "motions.parquet").to_pandas()
     assert (index["name"], index["version"], index["license"]) == (
         dataset["name"], dataset["version"], dataset["license"])
-    assert index["date"] == motions.date.max()  # dataset.yaml has no date
+    assert index["date"] == RELEASE_DATE
     sums = dict(reversed(line.split("  ")) for line in
                 (release_dir / "SHA256SUMS").read_text().splitlines())
     archives = {a["file"]: a for a in index["archives"]}
@@ -209,19 +224,35 @@ def test_no_private_subject_values_anywhere(unpacked: Path, workflow_results: Pa
     assert any("alice example" in s.lower() for s in _strings(planted))
 
 
-def test_release_guard_finds_private_values(workflow_results: Path, tmp_path: Path) -> None:
-    values = private_values(workflow_results / "sample")
-    assert ("s01", "private.name", "Alice Example") in values
+def test_release_gate_finds_private_values(workflow_results: Path) -> None:
+    raw = workflow_results / "sample"
+    gate = load_gate(raw)
+    assert {(v.subject, v.field) for v in gate.values} >= {("s01", "private.name"),
+                                                            ("s02", "private.email")}
     sink = pa.BufferOutputStream()
     comments = [f"walk {i} by CAROL EXAMPLE" for i in range(500)]
-    pq.write_table(pa.table({"comment": comments}), sink, compression="zstd",
-                   write_statistics=False)
-    leaked = bytes_member("tables/motions.parquet", sink.getvalue().to_pybytes())
-    assert b"carol" not in leaked.data.lower()  # compressed: only a column scan finds it
-    assert find_private(leaked, values) == ("s03", "private.name")
-    text = bytes_member("README.md", "contact bob@example.org")
-    assert find_private(text, values) == ("s02", "private.email")
-    assert find_private(bytes_member("README.md", "nothing here"), values) is None
+    pq.write_table(pa.table({"motion_id": [f"m{i}" for i in range(500)], "comment": comments}),
+                   sink, compression="zstd", write_statistics=False)
+    data = sink.getvalue().to_pybytes()
+    assert b"carol" not in data.lower()  # compressed: only a column scan finds it
+    path = workflow_results / "gate-test.parquet"
+    path.write_bytes(data)
+    try:
+        (hit, *_) = gate.check_file("tables/motions.parquet", path)
+    finally:
+        path.unlink()
+    assert hit.subject == "s03" and "column comment, row 0" in hit.where
+    assert "private.name" in str(hit) and "carol" not in str(hit).lower()
+    (text,) = gate.check_bytes("README.md", b"contact BOB@example.org")
+    assert text.subject == "s02" and "private.email" in str(text)
+    assert gate.check_bytes("README.md", b"nothing here") == []
+    release = plan_release(workflow_results, raw, part_max_mb=2000, date=RELEASE_DATE)
+    check_private(release, gate)  # the sample's release is clean
+    leaky = replace(release, archives=(replace(release.archives[0], members=(
+        *release.archives[0].members, bytes_member("NOTES.md", "Alice Example was here"))),))
+    with pytest.raises(PrivacyError, match=r"metadata.tar.gz: NOTES.md: contains subject s01's "
+                                           r"private.name"):
+        check_private(leaky, gate)
 
 
 def test_datapackage_validates_with_frictionless(unpacked: Path, workflow_results: Path) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from motiondb.dataset import load_object
+from motiondb.dataset import load_object, load_subject
 from motiondb.errors import InputError
 from motiondb.ingest import ingest_motion, resample_to_frames
 from motiondb.mmmxml import MMMMotion, SensorStream, mmm_to_string, parse_mmm
@@ -22,6 +22,7 @@ def _ingest(root: Path, motion: str):
         root, motion, resolve_tag=load_tree().resolve,
         marker_sets={n: s.labels for n, s in load_marker_sets().items()},
         object_model=lambda o: load_object(root, o),
+        subject=lambda s: load_subject(root, s),
     )
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import re
 import shutil
 from pathlib import Path
@@ -12,9 +11,9 @@ import pytest
 import yaml
 from conftest import snakemake
 
-from motiondb.catalog import sha256
+from motiondb.io import sha256
 from motiondb.mmmxml import read_mmm
-from motiondb.sample import SUBJECTS, write_scale_sample
+from motiondb.sample import SUBJECTS
 from motiondb.tables import TABLES
 
 
@@ -103,43 +102,9 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
     jobs = _planned_jobs(copy)
     assert {wildcards for _, wildcards in jobs} == {"", "motion=walk_fast"}
     assert sorted(rule for rule, _ in jobs) == [
-        "all", "analyse_motion", "index", "ingest_motion", "reconstruct_motion", "site",
-        "tables", "video_motion",
+        "all", "analyse_motion", "index", "ingest_motion", "privacy", "reconstruct_motion",
+        "site", "tables", "video_motion",
     ]
-
-
-@pytest.fixture(scope="module")
-def broken_dataset(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """A small raw dataset with one corrupt C3D file and one motion of an unknown subject."""
-    raw = tmp_path_factory.mktemp("raw")
-    write_scale_sample(raw, 3, seconds=1.0)
-    c3d_file = raw / "motions" / "walk_00001" / "walk_00001.c3d"
-    c3d_file.write_bytes(c3d_file.read_bytes()[:1500])
-    spec_path = raw / "motions" / "walk_00002" / "motion.yaml"
-    spec = yaml.safe_load(spec_path.read_text())
-    spec["subjects"][0]["id"] = "s0x"
-    spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
-    results = tmp_path_factory.mktemp("results")
-    run = snakemake("--config", f"raw={raw}", f"results={results}")
-    assert run.returncode == 0, run.stderr[-3000:]
-    return raw, results
-
-
-def test_broken_motions_are_reported_and_the_others_finish(
-        broken_dataset: tuple[Path, Path]) -> None:
-    _, results = broken_dataset
-    report = json.loads((results / "reports" / "ingest.json").read_text())
-    assert report["motions"] == 3 and report["ok"] == 1
-    failed = {f["motion_id"]: f["error"] for f in report["failed"]}
-    assert "walk_00001.c3d" in failed["walk_00001"]
-    assert "s0x" in failed["walk_00002"] and "did you mean" in failed["walk_00002"].lower()
-    failures_csv = (results / "reports" / "ingest_failures.csv").read_text()
-    assert "walk_00001" in failures_csv and "walk_00002" in failures_csv
-    motions = _table(results, "motions").set_index("motion_id")
-    assert motions.loc["walk_00000", "status"] == "ok"
-    assert motions.loc["walk_00001", "status"] == "failed"
-    markers = _table(results, "markers")
-    assert set(markers.motion_id) == {"walk_00000"}
 
 
 def test_reconstruction_tables_and_mmm_files(workflow_results: Path) -> None:

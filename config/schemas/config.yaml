@@ -50,11 +50,17 @@ properties:
       follow_frames: {type: integer, minimum: 0, default: 30, description: "frames a face is followed before / after a detection"}
       face_model: {type: string, default: "", description: "CenterFace ONNX file; empty: the one of the installed deface package"}
     default: {}
+  limits:
+    type: object
+    additionalProperties: false
+    properties:
+      stage_timeout_s: {type: number, minimum: 0, default: 7200, description: "time limit of one motion's stage (ingest, reconstruct, analysis, video), s; past it the stage is that motion's failure; 0: none"}
+    default: {}
   release:
     type: object
     additionalProperties: false
     properties:
       part_max_mb: {type: number, exclusiveMinimum: 0, default: 2000, description: "size cap of each data archive, MB (10^6 bytes)"}
-      date: {type: string, pattern: '^(\d{4}-\d{2}-\d{2})?$', default: "", description: "release date YYYY-MM-DD; empty: the latest motion date"}
+      date: {type: string, pattern: '^(\d{4}-\d{2}-\d{2})?$', default: "", description: "release date YYYY-MM-DD; empty: the day of SOURCE_DATE_EPOCH, else of the build (UTC)"}
     default: {}
 required: [raw, results, model, ik]

@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, help="output folder (default: <results>/release)")
     parser.add_argument("--part-max-mb", type=float, default=DEFAULT_PART_MAX_MB,
                         help=f"size cap of a data archive, MB (default: {DEFAULT_PART_MAX_MB:g})")
-    parser.add_argument("--date", help="release date YYYY-MM-DD (default: the latest motion date)")
+    parser.add_argument("--date", help="release date YYYY-MM-DD (default: the day of "
+                        "SOURCE_DATE_EPOCH, else today, UTC)")
     parser.set_defaults(run=_run)
 
 

@@ -1,0 +1,412 @@
+"""The privacy gate: one scan that every public output passes before it is written.
+
+What must never be published:
+
+* a subject's **private values**: every value under ``private:`` in ``subjects/<id>.yaml``
+  (text, numbers, dates as written, at any depth), found whatever the letter case (Unicode
+  case folding after NFKC normalisation, so ``MÜLLER`` matches ``Müller``) and also in the
+  spellings outputs give them: JSON ``\\u`` escapes, HTML entities, digits-only phone numbers.
+  Text shorter than :data:`MIN_TEXT_LENGTH` and numbers with fewer than :data:`MIN_DIGITS`
+  digits are not searched: they would match everywhere (keep them out of public fields);
+* the bytes of a **withheld file**: a raw file that is not ``public`` (``protected``,
+  ``internal``) and every recorded video (only anonymised versions are published), found by
+  SHA-256 whatever the file is called.
+
+:class:`Gate` checks text, files, Parquet tables (every text and integer column, the column
+names and metadata; a finding names the table, column, row and its key) and DuckDB databases
+(every table and view). The workflow's ``privacy`` rule runs it on the tables and every file
+they list before the index and the site are built; the site checks each file before writing
+it; the release checks each archive member. A finding stops that output with a
+:class:`PrivacyError` naming where the value was found and whose value it is, never the value.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import re
+import unicodedata
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, AnyStr
+
+import markupsafe
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from motiondb.dataset import SUBJECTS_DIR, read_yaml
+from motiondb.errors import InputError, MotionDBError
+from motiondb.tables import TABLES
+
+MIN_TEXT_LENGTH = 3
+MIN_DIGITS = 5
+MAX_NEEDLE = 200  # longer private texts are searched by their first 200 characters
+_CHUNK = 1 << 20
+TEXT_SUFFIXES = frozenset({".html", ".js", ".json", ".css", ".csv", ".txt", ".md", ".yaml", ".yml",
+                           ".xml", ".sql", ".cff", ".svg", ".trc", ".mot", ".sto", ""})
+_PHONE = re.compile(r"^[+()\d\s./-]+$")
+
+
+@dataclass(frozen=True)
+class PrivateValue:
+    """One private value: whose, which field, and the spellings searched for (normalised)."""
+
+    subject: str
+    field: str
+    needles: tuple[str, ...]
+    byte_needles: tuple[bytes, ...]
+    number: int | None = None
+
+
+@dataclass(frozen=True)
+class Finding:
+    """Where a private value or a withheld file's bytes were found."""
+
+    where: str
+    subject: str | None
+    what: str
+
+    def __str__(self) -> str:
+        return f"{self.where}: {self.what}; not publishable"
+
+
+class PrivacyError(MotionDBError):
+    """Private values or withheld files found in an output; ``findings`` lists them all."""
+
+    def __init__(self, findings: Sequence[Finding]) -> None:
+        self.findings = tuple(findings)
+        listing = "\n".join(f"  {f}" for f in self.findings[:50])
+        more = f"\n  ... and {len(self.findings) - 50} more" if len(self.findings) > 50 else ""
+        super().__init__(f"privacy gate: {len(self.findings)} finding(s):\n{listing}{more}")
+
+
+def fold(text: str) -> str:
+    """Text as it is compared: NFKC-normalised, case-folded."""
+    return unicodedata.normalize("NFKC", text).casefold()
+
+
+def _spellings(text: str) -> tuple[set[str], set[bytes]]:
+    """How a private text may appear in an output: in text, as written, JSON-escaped,
+    HTML-escaped (as the site's templates escape) and digits only (phone numbers), compared
+    after :func:`fold`; in the bytes of binary files (C3D parameters, video metadata) in UTF-8
+    and Latin-1, as written and in lower, upper and title case, compared ASCII-case-blind."""
+    forms = {text, json.dumps(text)[1:-1], str(markupsafe.escape(text))}
+    digits = re.sub(r"\D", "", text)
+    if _PHONE.match(text) and len(digits) >= MIN_DIGITS:
+        forms.add(digits)
+    cases = {text, text.lower(), text.upper(), text.title()} | ({digits} & forms)
+    raw = {case.encode(encoding, "ignore").lower()[:MAX_NEEDLE] for case in cases
+           for encoding in ("utf-8", "latin-1")}
+    folded = {fold(f)[:MAX_NEEDLE] for f in forms}
+    return ({f for f in folded if len(f.strip()) >= MIN_TEXT_LENGTH},
+            {r for r in raw if len(r.strip()) >= MIN_TEXT_LENGTH})
+
+
+def _leaves(value: Any, where: str) -> Iterator[tuple[str, Any]]:
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            yield from _leaves(item, f"{where}.{key}")
+    elif isinstance(value, list | tuple):
+        for i, item in enumerate(value):
+            yield from _leaves(item, f"{where}[{i}]")
+    else:
+        yield where, value
+
+
+def private_values_of(subject: str, private: Any) -> list[PrivateValue]:
+    """The searchable private values of one subject's ``private`` block."""
+    found = []
+    for where, value in _leaves(private, "private"):
+        if isinstance(value, bool) or value is None:
+            continue
+        number = None
+        if isinstance(value, int | float):
+            text = str(int(value)) if float(value).is_integer() else repr(value)
+            if len(re.sub(r"\D", "", text)) < MIN_DIGITS:
+                continue
+            number = int(value) if float(value).is_integer() else None
+        else:
+            text = str(value).strip()
+        needles, byte_needles = _spellings(text)
+        if needles:
+            found.append(PrivateValue(subject, where, tuple(sorted(needles)),
+                                      tuple(sorted(byte_needles)), number))
+    return found
+
+
+def private_values(raw_root: str | Path) -> list[PrivateValue]:
+    """Every subject's private values, read from the subject files as written (also from
+    files that fail validation: their private blocks are still private)."""
+    found = []
+    for path in sorted((Path(raw_root) / SUBJECTS_DIR).glob("*.yaml")):
+        try:
+            doc = read_yaml(path)
+        except InputError:
+            continue  # unreadable as YAML: it cannot have been copied into outputs either
+        if isinstance(doc, Mapping) and "private" in doc:
+            found += private_values_of(path.stem, doc["private"])
+    return found
+
+
+@dataclass
+class Gate:
+    """The privacy scan: private values and the digests of withheld files."""
+
+    values: Sequence[PrivateValue] = ()
+    withheld: Mapping[str, str] = field(default_factory=dict)  # sha256 -> what the file is
+
+    def __post_init__(self) -> None:
+        self._owners: dict[str, list[PrivateValue]] = {}
+        self._byte_owners: dict[bytes, list[PrivateValue]] = {}
+        for value in self.values:
+            for needle in value.needles:
+                self._owners.setdefault(needle, []).append(value)
+            for raw in value.byte_needles:
+                self._byte_owners.setdefault(raw, []).append(value)
+        self._pattern = _trie_pattern(list(self._owners)) if self._owners else None
+        self._byte_pattern = (_trie_pattern(list(self._byte_owners))
+                              if self._byte_owners else None)
+        self._numbers = {v.number: v for v in self.values if v.number is not None}
+        self._longest = max((*map(len, self._owners), *map(len, self._byte_owners)), default=1)
+
+    # --- text ---------------------------------------------------------------------------
+
+    def text_hits(self, text: str) -> list[PrivateValue]:
+        """The private values found in ``text`` (each once)."""
+        if self._pattern is None:
+            return []
+        found = {id(v): v for match in self._pattern.finditer(fold(text))
+                 for v in self._owners[match.group()]}
+        return list(found.values())
+
+    def _findings(self, where: str, hits: Iterable[PrivateValue]) -> list[Finding]:
+        return [Finding(where, v.subject, f"contains subject {v.subject}'s {v.field}")
+                for v in hits]
+
+    def check_text(self, where: str, text: str) -> list[Finding]:
+        """Findings in a text that is about to be published."""
+        return self._findings(where, self.text_hits(text))
+
+    # --- files --------------------------------------------------------------------------
+
+    def check_bytes(self, where: str, data: bytes) -> list[Finding]:
+        """Findings in the bytes of a file that is about to be published."""
+        return self.check_stream(where, io.BytesIO(data))
+
+    def check_stream(self, where: str, handle: io.BufferedIOBase,
+                     scan_text: bool = True) -> list[Finding]:
+        """Findings in a stream: withheld bytes (SHA-256) and private values in its text, read
+        as UTF-8 when ``where`` names a text file (by suffix), else byte by byte as Latin-1
+        (the text of C3D parameters; UTF-8 text in binary files is found in the letter cases
+        of :func:`_spellings`)."""
+        digest = hashlib.sha256()
+        hits: dict[int, PrivateValue] = {}
+        tail = b""
+        overlap = 4 * self._longest
+        text = Path(where.split(":")[0]).suffix.lower() in TEXT_SUFFIXES
+        for block in iter(lambda: handle.read(_CHUNK), b""):
+            digest.update(block)
+            window = tail + block
+            if not scan_text:
+                found = []
+            elif text:
+                found = self.text_hits(window.decode("utf-8", "replace"))
+            elif self._byte_pattern is not None:
+                found = [v for match in self._byte_pattern.finditer(window.lower())
+                         for v in self._byte_owners[match.group()]]
+            else:
+                found = []
+            hits.update((id(v), v) for v in found)
+            tail = window[-overlap:]
+        findings = self._findings(where, hits.values())
+        withheld = self.withheld.get(digest.hexdigest())
+        if withheld:
+            findings.append(Finding(where, None, f"is a copy of {withheld}"))
+        return findings
+
+    def check_file(self, where: str, path: str | Path) -> list[Finding]:
+        """Findings in a file: Parquet tables and DuckDB databases by their contents (and
+        their digest), any other file by its bytes."""
+        path = Path(path)
+        structured = path.suffix in (".parquet", ".duckdb")  # their text is read as values
+        with open(path, "rb") as handle:
+            findings = self.check_stream(where, handle, scan_text=not structured)
+        if path.suffix == ".parquet":
+            findings += self.check_table(where, pq.read_table(path))
+        elif path.suffix == ".duckdb":
+            findings += self.check_duckdb(where, path)
+        return findings
+
+    # --- tables -------------------------------------------------------------------------
+
+    def check_table(self, where: str, table: pa.Table, name: str | None = None) -> list[Finding]:
+        """Findings in a table's column names, metadata, text columns and integer columns;
+        each names the column, the row and, for the tables of :mod:`motiondb.tables`, its
+        key."""
+        name = name or (table.schema.metadata or {}).get(b"table", b"").decode() or None
+        findings = self.check_text(f"{where}: column names and metadata", " ".join(
+            [*table.column_names, *(f"{k!r}{v!r}" for k, v in
+                                    (table.schema.metadata or {}).items())]))
+        for column in table.column_names:
+            values = table[column]
+            kind = values.type
+            if pa.types.is_dictionary(kind):
+                values, kind = values.cast(kind.value_type), kind.value_type
+            if pa.types.is_string(kind) or pa.types.is_large_string(kind):
+                for text in pc.unique(values).to_pylist():
+                    for hit in self.text_hits(text or ""):
+                        row = pc.index(values, text).as_py()
+                        findings.append(Finding(_cell(where, table, name, column, row),
+                                                hit.subject, f"contains subject "
+                                                f"{hit.subject}'s {hit.field}"))
+            elif pa.types.is_integer(kind) and self._numbers:
+                for number, hit in self._numbers.items():
+                    row = pc.index(values, pa.scalar(number, kind)).as_py() if _fits(
+                        number, kind) else -1
+                    if row >= 0:
+                        findings.append(Finding(_cell(where, table, name, column, row),
+                                                hit.subject, f"holds subject {hit.subject}'s "
+                                                f"{hit.field}"))
+        return findings
+
+    def check_duckdb(self, where: str, path: str | Path) -> list[Finding]:
+        """Findings in every table of a DuckDB database (opened read-only); views are not
+        read: they show Parquet files, which are checked themselves."""
+        import duckdb  # only the index needs it; per-motion jobs do not pay its import
+
+        findings = []
+        with duckdb.connect(str(path), read_only=True) as con:
+            names = [r[0] for r in con.execute(
+                "SELECT table_name FROM information_schema.tables WHERE table_schema = 'main' "
+                "AND table_type = 'BASE TABLE' ORDER BY table_name").fetchall()]
+            for table_name in names:
+                table = con.sql(f'SELECT * FROM "{table_name}"').to_arrow_table()
+                findings += self.check_table(f"{where}: {table_name}", table, table_name)
+        return findings
+
+
+def _trie_pattern(needles: Sequence[AnyStr]) -> re.Pattern[AnyStr]:
+    """One regular expression matching any of the needles (text or bytes), shaped as their
+    prefix tree, so that a text is scanned once whatever the number of needles."""
+    binary = isinstance(needles[0], bytes)
+    trie: dict = {}
+    for needle in needles:
+        node = trie
+        for unit in (needle[i : i + 1] for i in range(len(needle))):
+            node = node.setdefault(unit, {})
+        node[None] = {}
+
+    def expression(node: dict) -> str:
+        ends = None in node
+        branches = [re.escape(unit.decode("latin-1") if binary else unit) + expression(child)
+                    for unit, child in sorted((k, v) for k, v in node.items() if k is not None)]
+        if not branches:
+            return ""
+        body = branches[0] if len(branches) == 1 and not ends else f"(?:{'|'.join(branches)})"
+        return body + ("?" if ends else "")
+
+    pattern = expression(trie)
+    return re.compile(pattern.encode("latin-1") if binary else pattern)
+
+
+def _fits(number: int, kind: pa.DataType) -> bool:
+    bits = kind.bit_width
+    low, high = (0, 2**bits - 1) if pa.types.is_unsigned_integer(kind) else (
+        -(2 ** (bits - 1)), 2 ** (bits - 1) - 1)
+    return low <= number <= high
+
+
+def _cell(where: str, table: pa.Table, name: str | None, column: str, row: int) -> str:
+    """``<where>: column <c>, row <i> (<key>=<value>, ...)``."""
+    key = TABLES[name].primary_key if name in TABLES else ()
+    values = [f"{k}={table[k][row].as_py()}" for k in key if k in table.column_names
+              and k != column]
+    return f"{where}: column {column}, row {row}" + (f" ({', '.join(values)})" if values else "")
+
+
+def require_clean(findings: Sequence[Finding]) -> None:
+    """Raise :class:`PrivacyError` when there are findings."""
+    if findings:
+        raise PrivacyError(findings)
+
+
+# --- the dataset's tables -------------------------------------------------------------------
+
+MOTION_METADATA = ("motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags",
+                   "files", "videos")
+"""Tables about motions; every other table with a ``motion_id`` holds frame data derived from
+the motion's C3D file and inherits its visibility."""
+FRAME_DATA = tuple(sorted(name for name, table in TABLES.items()
+                          if "motion_id" in {c.name for c in table.columns}
+                          and name not in MOTION_METADATA))
+
+
+def visibility_findings(tables: Mapping[str, pa.Table], where: str = "tables") -> list[Finding]:
+    """What the tables publish against the visibility of its sources: files and videos that
+    are not public, frame data of motions whose capture data are not public, files whose
+    bytes are withheld (see :func:`check_tables`)."""
+    findings = []
+    for name in ("files", "videos"):
+        if name in tables:
+            table = tables[name]
+            for row in table.filter(pc.not_equal(table["visibility"], "public")).to_pylist():
+                key = row.get("path") or row.get("video")
+                findings.append(Finding(f"{where}/{name}.parquet: {key}", None,
+                                        f"lists a {row['visibility']} file"))
+    if "motions" in tables:
+        motions = tables["motions"]
+        hidden = set(motions.filter(pc.invert(pc.fill_null(pc.equal(
+            motions["data_visibility"], "public"), False)))["motion_id"].to_pylist())
+        for name in FRAME_DATA:
+            if name in tables and hidden:
+                shown = hidden & set(pc.unique(tables[name]["motion_id"]).to_pylist())
+                findings += [Finding(f"{where}/{name}.parquet: motion_id={m}", None,
+                                     "holds frame data of a motion whose capture data are not "
+                                     "public") for m in sorted(shown)]
+    return findings
+
+
+def check_tables(gate: Gate, paths: Mapping[str, str | Path],
+                 where: str = "tables") -> list[Finding]:
+    """Every finding in the dataset's tables (``name -> Parquet file``): private values in any
+    cell, rows that the visibility of their sources withholds, listed files whose bytes are
+    withheld."""
+    findings = []
+    tables = {}
+    for name, path in sorted(paths.items()):
+        findings += gate.check_file(f"{where}/{name}.parquet", path)
+        if name in (*MOTION_METADATA, *FRAME_DATA):
+            columns = pq.read_schema(path).names
+            wanted = [c for c in ("motion_id", "path", "video", "kind", "visibility",
+                                  "data_visibility", "sha256") if c in columns]
+            tables[name] = pq.read_table(path, columns=wanted)
+    findings += visibility_findings(tables, where)
+    for name in ("files", "videos"):
+        if name in tables and "sha256" in tables[name].column_names:
+            for row in tables[name].to_pylist():
+                if row.get("kind") == "video":
+                    continue  # listed, not shipped: only the anonymised version is (videos)
+                withheld = gate.withheld.get(row["sha256"] or "")
+                if withheld:
+                    key = row.get("path") or row.get("video")
+                    findings.append(Finding(f"{where}/{name}.parquet: {key}", None,
+                                            f"publishes a copy of {withheld}"))
+    return findings
+
+
+def withheld_of(summary: Mapping) -> dict[str, str]:
+    """``sha256 -> description`` of the files a stage summary or status marks as withheld."""
+    return {entry["sha256"]: f"the withheld file {entry['path']}"
+            for entry in summary.get("withheld", [])}
+
+
+def load_gate(raw_root: str | Path, report: str | Path | None = None) -> Gate:
+    """The gate for a raw dataset: its private values, and the withheld files recorded in the
+    privacy report of the workflow (``reports/privacy.json``) when given."""
+    withheld = {}
+    if report is not None:
+        withheld = json.loads(Path(report).read_text(encoding="utf-8"))["withheld"]
+    return Gate(private_values(raw_root), withheld)

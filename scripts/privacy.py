@@ -1,0 +1,27 @@
+"""Snakemake entry point: the privacy gate on the dataset tables (fails the job on a finding)."""
+
+import json
+from pathlib import Path
+
+from _helpers import configure_logging
+
+from motiondb import privacy
+from motiondb.io import write_atomic
+
+log = configure_logging(snakemake)  # noqa: F821
+inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # noqa: F821
+withheld = {}
+for path in [*inputs.summaries, *inputs.statuses]:
+    withheld |= privacy.withheld_of(json.loads(Path(path).read_text(encoding="utf-8")))
+gate = privacy.Gate(privacy.private_values(params.raw), withheld)
+findings = privacy.check_tables(gate, {Path(p).stem: p for p in inputs.tables})
+for finding in findings:
+    log.error("%s", finding)
+if findings:  # the index, the site and the release are not built
+    raise SystemExit(str(privacy.PrivacyError(findings)))
+report = {"format": 1, "private_values": len(gate.values),
+          "subjects": len({v.subject for v in gate.values}), "tables": len(inputs.tables),
+          "withheld": dict(sorted(withheld.items()))}
+write_atomic(output[0], json.dumps(report, indent=1) + "\n")
+log.info("privacy gate: %d tables clean of %d private values of %d subjects; %d withheld files",
+         report["tables"], report["private_values"], report["subjects"], len(withheld))

@@ -1,0 +1,241 @@
+"""A lab's hostile data: failures stay the motion's, private values and withheld data never
+reach an output, and the run says what failed (issue 14)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import shutil
+import tarfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from conftest import snakemake
+
+from motiondb.c3d import read_c3d
+from motiondb.c3d_writer import write_c3d
+from motiondb.privacy import PrivacyError, check_tables, load_gate
+from motiondb.release import build_release
+from motiondb.sample import SUBJECTS, write_scale_sample
+from motiondb.site import build_site
+from motiondb.stage import StageTimeout, guarded, public_message, time_limit
+from motiondb.workflow import coerce_config
+
+FAILED = {"walk_00001": "ingest", "walk_00002": "ingest", "walk_00003": "reconstruct",
+          "walk_00004": "ingest"}
+
+
+def _edit(motion: Path, change) -> None:
+    path = motion / "motion.yaml"
+    doc = yaml.safe_load(path.read_text())
+    change(doc)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+def hostile_lab(raw: Path) -> None:
+    """Six short walks: one fine, a truncated C3D, an unknown subject, a C3D without a single
+    usable marker, a comment that names the subject, and a capture marked internal (only the
+    first has a video)."""
+    write_scale_sample(raw, 6, seconds=0.5)
+    motions = raw / "motions"
+    for motion in sorted(motions.iterdir())[1:]:
+        for video in motion.glob("*.mp4"):
+            video.unlink()
+        _edit(motion, lambda d: d.update(files=[f for f in d["files"] if f["kind"] != "video"]))
+    c3d = motions / "walk_00001" / "walk_00001.c3d"
+    c3d.write_bytes(c3d.read_bytes()[:1500])
+    _edit(motions / "walk_00002", lambda d: d["subjects"][0].update(id="s0x"))
+    blank = motions / "walk_00003" / "walk_00003.c3d"
+    recording = read_c3d(blank)
+    write_c3d(blank, rate_hz=recording.rate_hz, labels=list(recording.labels),
+              points_m=np.full_like(recording.markers, np.nan))
+
+    def name_the_subject(doc: dict) -> None:
+        private = SUBJECTS[doc["subjects"][0]["id"]]["private"]
+        doc["comment"] = f"Walk of {private['name'].upper()}."
+
+    _edit(motions / "walk_00004", name_the_subject)
+    _edit(motions / "walk_00005", lambda d: [f.update(visibility="internal")
+                                            for f in d["files"] if f["kind"] == "c3d"])
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, object]:
+    """The hostile dataset run through the workflow, calibration switched on from the command
+    line (issue 14, item 5); (raw, results, finished process)."""
+    raw = tmp_path_factory.mktemp("raw")
+    hostile_lab(raw)
+    results = tmp_path_factory.mktemp("results")
+    run = snakemake("--config", f"raw={raw}", f"results={results}", 'ik={"calibrate": true}')
+    return raw, results, run
+
+
+def _table(results: Path, name: str):
+    return pq.read_table(results / "tables" / f"{name}.parquet").to_pandas()
+
+
+def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
+    _, results, run = lab
+    assert run.returncode == 1, run.stderr[-3000:]  # motions failed; every output is complete
+    for output in ("index/motiondb.duckdb", "site/index.html", "reports/privacy.json"):
+        assert (results / output).is_file(), output
+    motions = _table(results, "motions").set_index("motion_id")
+    assert motions.status.to_dict() == {f"walk_{i:05d}": "failed" if f"walk_{i:05d}" in FAILED
+                                        else "ok" for i in range(6)}
+    assert motions.failed_stage.dropna().to_dict() == FAILED
+    stages = _table(results, "motion_stages")
+    assert len(stages) == 6 * 4
+    skipped = stages[(stages.motion_id == "walk_00003") & (stages.stage == "analysis")]
+    assert skipped.status.item() == "skipped" and "reconstruction failed" in skipped.error.item()
+    report = json.loads((results / "reports" / "run.json").read_text())
+    assert (report["motions"], report["ok"]) == (6, 2)
+    with open(results / "reports" / "failures.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {r["motion_id"]: r["stage"] for r in rows} == FAILED
+    summary = run.stderr[run.stderr.index("MotionDB: 6 motions"):]
+    assert summary.startswith("MotionDB: 6 motions, 2 ok, 4 failed")
+    for motion, stage in FAILED.items():
+        assert f"{motion} [{stage}]: " in summary
+    assert "wildcards: motion=walk_00003" in run.stdout + run.stderr  # job blocks are shown
+
+
+def test_errors_name_the_file_and_no_local_path(lab) -> None:
+    raw, results, _ = lab
+    errors = _table(results, "motions").set_index("motion_id").error.dropna().to_dict()
+    assert errors["walk_00001"].startswith("raw/motions/walk_00001/walk_00001.c3d: truncated")
+    assert "did you mean" in errors["walk_00002"]
+    assert errors["walk_00003"].startswith("subject s01 (kit markers): no frame sees enough "
+                                           "markers for calibration")
+    for text in _table(results, "motion_stages").error.dropna():
+        assert str(raw) not in text and str(results) not in text and "/tmp" not in text
+
+
+def test_calibration_from_the_command_line(lab) -> None:
+    _, results, _ = lab
+    calibration = _table(results, "subject_calibration")
+    assert set(calibration.motion_id) == {"walk_00000"}  # walk_00005: internal
+    scales = calibration[calibration.quantity == "segment_scale"].value
+    assert len(scales) and (scales != 1.0).any()
+
+
+def test_no_private_value_in_any_output(lab) -> None:
+    _, results, _ = lab
+    secrets = [v.casefold() for s in SUBJECTS.values() for v in s["private"].values()]
+    for path in results.rglob("*"):
+        if path.is_file():
+            text = path.read_bytes().decode("latin-1").casefold()
+            assert not any(secret in text for secret in secrets), path
+    leak = _table(results, "motion_stages").set_index(["motion_id", "stage"]).error
+    assert "comment: contains subject s02's private.name" in leak[("walk_00004", "ingest")]
+    assert _table(results, "motions").set_index("motion_id").comment.isna()["walk_00004"]
+
+
+def test_internal_capture_data_stay_internal(lab) -> None:
+    _, results, _ = lab
+    for name in ("markers", "analog", "root_poses", "joint_angles", "fit_frames", "com"):
+        assert "walk_00005" not in set(_table(results, name).motion_id), name
+    files = _table(results, "files")
+    assert not files.path.str.contains("walk_00005").any()
+    assert (files.visibility == "public").all()
+    assert not (results / "site" / "data" / "motion" / "walk_00005.js").exists()
+    page = (results / "site" / "motion" / "walk_00005.html").read_text()
+    assert "capture data of this motion are internal" in page
+    assert not list((results / "site").rglob("*walk_00005.c3d"))
+
+
+def test_failed_stages_are_shown_on_the_site(lab) -> None:
+    _, results, _ = lab
+    page = (results / "site" / "motion" / "walk_00003.html").read_text()
+    assert "Stage reconstruct failed: subject s01 (kit markers): no frame sees enough" in page
+    assert '<tr class="skipped"><td>analysis</td><td>skipped</td>' in page
+
+
+def test_release_ships_the_models_its_motions_name(lab, tmp_path: Path) -> None:
+    raw, results, _ = lab
+    out = tmp_path / "release"
+    index = build_release(results, raw, out, part_max_mb=2000, date="2024-05-01")
+    shipped = {m for a in index["archives"] for m in a["motions"]}
+    assert shipped == {"walk_00000"}  # failed motions and internal capture data stay out
+    tree = tmp_path / "unpacked"
+    for archive in sorted(out.glob("*.tar.gz")):
+        with tarfile.open(archive) as tar:
+            tar.extractall(tree, filter="data")
+    (root,) = tree.iterdir()
+    xml = root / "motions" / "walk_00000" / "motion.xml"
+    for model in ET.parse(xml).getroot().iter("Model"):
+        assert (xml.parent / model.get("path")).is_file(), model.get("path")
+    assert "nan" not in xml.read_text().lower()
+
+
+def test_a_blank_capture_writes_no_nan_into_its_mmm_file(lab) -> None:
+    _, results, _ = lab
+    text = (results / "motions" / "walk_00003" / "motion.xml").read_text()
+    assert "nan" not in text.lower()
+
+
+def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
+    """A private value that reaches the tables (here: a comment edited after the gate ran)
+    stops the privacy rule, the index, the site and the release, naming table, column, row
+    and subject."""
+    raw, results, _ = lab
+    copy = tmp_path / "results"
+    shutil.copytree(results, copy, ignore=shutil.ignore_patterns("sample"))
+    motions = pq.read_table(copy / "tables" / "motions.parquet")
+    comments = motions["comment"].to_pylist()
+    comments[0] = "Bob Example was here"
+    table = motions.set_column(motions.schema.get_field_index("comment"), "comment",
+                               [comments])
+    pq.write_table(table, copy / "tables" / "motions.parquet")
+    gate = load_gate(raw, copy / "reports" / "privacy.json")
+    tables = {p.stem: p for p in (copy / "tables").glob("*.parquet")}
+    (finding,) = check_tables(gate, tables)
+    assert str(finding) == ("tables/motions.parquet: column comment, row 0 "
+                            "(motion_id=walk_00000): contains subject s02's private.name; "
+                            "not publishable")
+    with pytest.raises(PrivacyError, match=r"site/data/index\.js: contains subject s02's"):
+        build_site(copy, raw, copy / "site", gate=gate, player=False, tag_queries=False)
+    with pytest.raises(PrivacyError) as caught:
+        build_release(copy, raw, tmp_path / "release", part_max_mb=2000, date="2024-05-01")
+    message = str(caught.value)
+    assert "tables/motions.parquet: column comment, row 0 (motion_id=walk_00000)" in message
+    assert "subject s02's private.name" in message and "Bob" not in message
+    assert not (tmp_path / "release" / "release.json").exists()
+
+
+def test_config_values_from_the_command_line_get_their_types(tmp_path: Path) -> None:
+    config = {"ik": {"calibrate": "true", "object_max_gap_s": "0.2", "solver": "lm",
+                     "marker_weights": {"LASI": "2"}},
+              "video": {"detect_short_sides_px": ["384", "512"], "detect_every": "3"},
+              "raw": "", "results": "out"}
+    coerce_config(config, Path(__file__).parents[1] / "config" / "schemas" / "config.yaml")
+    assert config["ik"] == {"calibrate": True, "object_max_gap_s": 0.2, "solver": "lm",
+                            "marker_weights": {"LASI": 2.0}}
+    assert config["video"] == {"detect_short_sides_px": [384, 512], "detect_every": 3}
+    config = {"ik": {"calibrate": "maybe"}}
+    coerce_config(config, Path(__file__).parents[1] / "config" / "schemas" / "config.yaml")
+    assert config["ik"]["calibrate"] == "maybe"  # left for the schema to refuse
+
+
+def test_a_stage_that_fails_in_any_way_is_recorded() -> None:
+    log = logging.getLogger("test")
+    _, status = guarded("m1", "analysis", lambda: 1 / 0, log)
+    assert (status.status, status.error) == ("failed", "internal error ZeroDivisionError: "
+                                                       "division by zero (see the log)")
+
+    def spin():
+        while True:
+            pass
+
+    _, status = guarded("m1", "video", spin, log, timeout_s=0.2)
+    assert status.status == "failed" and "time limit of 0.2 s" in status.error
+    result, status = guarded("m1", "ingest", lambda: 7, log)
+    assert (result, status.status, status.error) == (7, "ok", None)
+    with pytest.raises(StageTimeout), time_limit(0.1):
+        spin()
+    assert public_message("/data/raw/motions/m1/a.c3d: bad", [("/data/raw", "raw")]) == (
+        "raw/motions/m1/a.c3d: bad")

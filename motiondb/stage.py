@@ -14,6 +14,7 @@ Messages are public (tables, site): local paths are written relative to the raw 
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 import signal
@@ -30,6 +31,7 @@ STAGES = ("ingest", "reconstruct", "analysis", "video")
 """The per-motion stages, in the order their data flows."""
 STATUSES = ("ok", "failed", "skipped")
 STATUS_FORMAT = 1
+_NOT_THE_MOTIONS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
 T = TypeVar("T")
 
 
@@ -121,12 +123,15 @@ def guarded(
 ) -> tuple[T | None, StageStatus]:
     """Run one stage's ``work`` for one motion; (its result, ok) or (None, failed and why).
 
-    Every exception except KeyboardInterrupt/SystemExit is caught and logged with its
-    traceback; the returned message names the motion's files by their public paths."""
+    Every exception is caught and logged with its traceback, except KeyboardInterrupt,
+    SystemExit and a full or read-only disk; the returned message names the motion's files by
+    their public paths."""
     try:
         with time_limit(timeout_s):
             result = work()
-    except Exception as exc:
+    except Exception as exc:  # any failure is this motion's, never the run's ...
+        if isinstance(exc, OSError) and exc.errno in _NOT_THE_MOTIONS:
+            raise  # ... but a full or read-only disk's: the job fails and says so
         log.error("motion %s: %s failed", motion_id, stage, exc_info=True)
         return None, StageStatus(motion_id, stage, "failed", public_message(describe(exc), roots))
     return result, StageStatus(motion_id, stage, "ok")

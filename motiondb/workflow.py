@@ -138,9 +138,13 @@ def hold_results(results: str | Path, workdir: str | Path) -> int:
     """Hold ``<results>/.motiondb.lock`` exclusively for the life of this process (returns the
     descriptor); MotionDBError naming the other run when one holds it."""
     folder = Path(results)
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / LOCK_NAME
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise MotionDBError(f"{folder}: cannot write the results folder ({exc.strerror}); "
+                            "give the run a writable folder with --config results=...") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -19,12 +20,15 @@ def shared_data() -> Path:
     return SHARED_DATA
 
 
-def snakemake(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """Run the project's workflow with extra arguments; returns the finished process."""
+def snakemake(*args: str, cwd: Path | None = None,
+              env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """Run the project's workflow with extra arguments (and extra environment variables);
+    returns the finished process."""
     from motiondb.paths import PROJECT_ROOT
 
     command = [str(Path(sys.executable).parent / "snakemake"), *args]
-    return subprocess.run(command, cwd=cwd or PROJECT_ROOT, capture_output=True, text=True)
+    return subprocess.run(command, cwd=cwd or PROJECT_ROOT, capture_output=True, text=True,
+                          env={**os.environ, **(env or {})})
 
 
 @pytest.fixture(scope="session")

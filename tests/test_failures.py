@@ -4,10 +4,16 @@ reach an output, and the run says what failed (issue 14)."""
 from __future__ import annotations
 
 import csv
+import fcntl
 import json
 import logging
+import os
 import shutil
+import signal
+import subprocess
+import sys
 import tarfile
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -19,6 +25,7 @@ from conftest import snakemake
 
 from motiondb.c3d import read_c3d
 from motiondb.c3d_writer import write_c3d
+from motiondb.paths import PROJECT_ROOT
 from motiondb.privacy import PrivacyError, check_tables, load_gate
 from motiondb.release import build_release
 from motiondb.sample import SUBJECTS, write_scale_sample
@@ -239,3 +246,122 @@ def test_a_stage_that_fails_in_any_way_is_recorded() -> None:
         spin()
     assert public_message("/data/raw/motions/m1/a.c3d: bad", [("/data/raw", "raw")]) == (
         "raw/motions/m1/a.c3d: bad")
+
+
+def _checkout(dest: Path) -> Path:
+    """A second checkout of the workflow (its own working folder and Snakemake state)."""
+    for part in ("Snakefile", "environment.yml", "rules", "scripts", "config", "profiles",
+                 "taxonomy", "site/templates", "site/static", "site/node_modules/three/build"):
+        source = PROJECT_ROOT / part
+        copy = shutil.copytree if source.is_dir() else shutil.copyfile
+        (dest / part).parent.mkdir(parents=True, exist_ok=True)
+        copy(source, dest / part)
+    return dest
+
+
+def _workflow(raw: Path, results: Path) -> list[str]:
+    return [str(Path(sys.executable).parent / "snakemake"), "--config", f"raw={raw}",
+            f"results={results}", 'ik={"calibrate": true}']
+
+
+def _held(path: Path) -> bool:
+    """Whether another process holds an exclusive flock on ``path``."""
+    if not path.exists():
+        return False
+    with open(path) as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+    return False
+
+
+def _wait_for(condition, seconds: float = 300.0) -> None:
+    deadline = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+@pytest.fixture(scope="module")
+def lab_again(tmp_path_factory: pytest.TempPathFactory):
+    """The same hostile dataset, generated and run again from another checkout, in other
+    folders, another time zone and locale, through the faults of issue 14: the results disk
+    full (when a tmpfs can be mounted), the run killed with SIGKILL and resumed, and a second
+    checkout starting on the same results folder while the resumed run writes it.
+    Yields (raw, results, {fault: finished process})."""
+    base = tmp_path_factory.mktemp("again")
+    raw = base / "raw"
+    hostile_lab(raw)
+    results = base / "results"
+    results.mkdir()
+    checkout, other = _checkout(base / "checkout"), _checkout(base / "other-checkout")
+    env = {**os.environ, "TZ": "Pacific/Kiritimati", "LC_ALL": "POSIX", "LANG": "POSIX"}
+    command = _workflow(raw, results)
+    faults = {}
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(results)],
+                             capture_output=True).returncode == 0
+    try:
+        if mounted:
+            faults["disk full"] = subprocess.run(command, cwd=checkout, env=env, text=True,
+                                                 capture_output=True)
+            subprocess.run(["mount", "-o", "remount,size=512m", str(results)], check=True)
+        killed = subprocess.Popen(command, cwd=checkout, env=env, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _wait_for(lambda: _held(results / ".motiondb.lock") or killed.poll() is not None)
+        time.sleep(2.0)  # jobs are running
+        os.killpg(killed.pid, signal.SIGKILL)
+        killed.wait()
+        faults["stale locks"] = sorted((checkout / ".snakemake" / "locks").glob("*.lock"))
+        resumed = subprocess.Popen(command, cwd=checkout, env=env, text=True,
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        _wait_for(lambda: _held(results / ".motiondb.lock") or resumed.poll() is not None)
+        faults["second checkout"] = subprocess.run(command, cwd=other, env=env, text=True,
+                                                   capture_output=True)
+        out, err = resumed.communicate()
+        faults["resumed"] = subprocess.CompletedProcess(command, resumed.returncode, out, err)
+        yield raw, results, faults
+    finally:
+        if mounted:
+            subprocess.run(["umount", "-l", str(results)], check=False)
+
+
+def test_faults_leave_no_partial_output(lab_again) -> None:
+    _, results, faults = lab_again
+    if "disk full" in faults:
+        full = faults["disk full"]
+        assert full.returncode != 0
+        assert "the disk of the results folder" in full.stderr and "is full" in full.stderr
+    assert faults["stale locks"], "the killed run left no Snakemake lock to recover from"
+    resumed = faults["resumed"]
+    assert resumed.returncode == 1, resumed.stderr[-3000:]  # 4 motions failed, as in one run
+    assert "removed 2 Snakemake lock file(s) of a run that was killed" in resumed.stderr
+    second = faults["second checkout"]
+    assert second.returncode != 0
+    assert "another MotionDB run is writing this results folder (pid " in second.stderr
+    for path in results.rglob("*"):
+        if path.suffix == ".parquet":
+            pq.read_table(path)  # complete files only: no truncated output is in place
+        elif path.suffix == ".json":
+            json.loads(path.read_text())
+
+
+def _published(results: Path) -> dict[str, bytes]:
+    files = [*(results / "tables").glob("*.parquet"), *(results / "site").rglob("*"),
+             *(results / "motions").glob("*/motion.xml"), *(results / "reports").glob("*")]
+    return {p.relative_to(results).as_posix(): p.read_bytes() for p in files if p.is_file()}
+
+
+def test_builds_elsewhere_are_byte_identical(lab, lab_again, tmp_path: Path) -> None:
+    """Other folders, time zone and locale, interrupted by faults: the same bytes."""
+    (raw, results, _), (raw_again, results_again, _) = lab, lab_again
+    first, second = _published(results), _published(results_again)
+    assert sorted(first) == sorted(second)
+    differ = [name for name in first if first[name] != second[name]]
+    assert differ == []
+    sums = []
+    for source, data in ((raw, results), (raw_again, results_again)):
+        out = tmp_path / data.name
+        build_release(data, source, out, part_max_mb=2000, date="2024-05-01")
+        sums.append((out / "SHA256SUMS").read_text())
+    assert sums[0] == sums[1]

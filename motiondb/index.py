@@ -4,16 +4,15 @@ One file (``results/index/motiondb.duckdb``) built from ``results/tables/*.parqu
 tree. It holds
 
 - every Parquet table under its own name: the per-frame tables (:func:`is_viewed`) as views
-  that read ``../tables/<name>.parquet`` relative to the index file (open it with :func:`connect`,
-  which sets DuckDB's ``file_search_path`` to the index's folder), all others copied as tables,
-  sorted by their primary key, with the table and column descriptions of
-  :mod:`motiondb.tables` as comments;
+  over their Parquet files, all others copied as tables, sorted by their primary key, with the
+  table and column descriptions of :mod:`motiondb.tables` as comments;
 - ``tree_nodes`` (node_key = position in depth-first order, node_id, label, parent_id, path,
   depth, description, synonyms, kit_id, last_key: the node's subtree is the keys
   ``node_key..last_key``) and ``tree_closure(ancestor, descendant, depth)``;
 - the search tables the query compiler (:mod:`motiondb.query`) reads: ``search_motions`` (one
   row per motion: ``motion_key``, its rank by id, and the other motion facets),
-  ``search_subjects`` and ``search_objects`` (subject and object facets by ``motion_key``),
+  ``search_subjects`` and ``search_objects`` (subject and object facets by ``motion_key``; the
+  text facets' columns hold their values folded by :func:`motiondb.query.fold`),
   ``search_pages`` (a row per page of :data:`~motiondb.query.PAGE_BITS` motion keys, with
   ``BIT`` strings of a bit per motion: ``all_bits`` set for every motion, ``no_bits`` for none,
   ``has_video``, ``has_force``, ``has_imu``, and ``tag_<n>`` for the motions tagged with the
@@ -21,7 +20,28 @@ tree. It holds
   ``motion_key`` with the full paths of their own tags as ``tags``);
 - macros ``motions_under(term)`` (motion ids tagged at or below the node with this full path or
   id) and ``subtree(term)`` (the node ids of that subtree);
-- ``index_info(key, value)``: format, version, whether facets are available.
+- ``index_info(key, value)``: format, version, whether facets are available;
+  ``index_files(table_name, path)``: the Parquet file of each view, relative to the index's
+  folder.
+
+Views and the working directory. A view stores the path of its Parquet file relative to the
+index's folder (``../tables/<name>.parquet`` in a results folder), so the results folder can be
+moved or copied as a whole. DuckDB resolves a relative path against the working directory first
+and then against the folders of its ``file_search_path`` setting, never against the database
+file (duckdb#2342). :func:`connect` makes the views independent of the working directory: it
+sets ``file_search_path`` (globally: for all connections to the file, ``con.cursor()`` ones
+too) to the index's folder; and where a file at the same relative path from the working
+directory would be read instead (``../tables/markers.parquet`` of another results folder, as
+DuckDB tries the working directory first), it shadows that view on its own connection with a
+temporary view over the absolute path (a cursor, another connection, has only the stored
+views). The plain DuckDB command line reads the views when started in the index's folder, or
+after ``SET file_search_path`` to it.
+
+Builds and readers. An index is built in a temporary file beside it (``.<name>.<pid>.tmp``) and
+renamed into place when complete, so readers (any number, read-only) see the previous index or
+the new one, never a partial file; a build first removes the temporary files that killed
+builds left behind. The file's bytes differ from build to build (DuckDB's storage layout);
+:func:`contents` digests what a reader sees, for comparing two builds.
 
 The same tree and search tables can be built in memory from an annotation table alone
 (:func:`annotations_database`), so queries run on any tree and annotations without a workflow.
@@ -30,16 +50,21 @@ The same tree and search tables can be built in memory from an annotation table 
 from __future__ import annotations
 
 import csv
+import hashlib
 import os
+import re
+import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import duckdb
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
+from duckdb.sqltypes import VARCHAR
 
 from motiondb.errors import InputError
-from motiondb.query import FACETS, PAGE_BITS
+from motiondb.query import FACETS, PAGE_BITS, fold
 from motiondb.tables import TABLES
 from motiondb.taxonomy import Node, TaxonomyError, Tree
 
@@ -50,14 +75,17 @@ __all__ = [
     "annotations_database",
     "build_index",
     "connect",
+    "contents",
+    "digest",
     "has_facets",
     "index_tree",
     "is_viewed",
     "load_annotations",
+    "remove_leftovers",
 ]
 
 FORMAT = "motiondb-index"
-VERSION = 2
+VERSION = 3
 DEFAULT_INDEX = Path("results") / "index" / "motiondb.duckdb"
 PER_FRAME_KEYS = frozenset({"frame", "sample"})
 """A table whose primary key has one of these columns is per frame or sample: large."""
@@ -82,14 +110,16 @@ def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -
     """Build the index file ``out`` from Parquet tables (name -> file) and the tree.
 
     Built in a temporary file beside ``out`` and renamed into place, so ``out`` is either the
-    previous index or the complete new one. InputError names a missing table, an unreadable
-    Parquet file or a motion tag that is not a node of the tree.
+    previous index or the complete new one; temporary files of earlier builds that were killed
+    are removed first (:func:`remove_leftovers`). InputError names a missing table, an
+    unreadable Parquet file or a motion tag that is not a node of the tree.
     """
     out = Path(out)
     missing = [name for name in SEARCH_INPUTS if name not in tables]
     if missing:
         raise InputError(out, f"cannot build the index without the tables {missing}")
     out.parent.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(out, time.time())
     tmp = out.parent / f".{out.name}.{os.getpid()}.tmp"
     _remove(tmp)
     try:
@@ -97,8 +127,12 @@ def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -
         try:
             con.execute("SET threads = 1")  # one writer thread: a deterministic file layout
             con.execute("SET file_search_path = ?", [str(out.parent.resolve())])
+            views: dict[str, str] = {}
             for name in sorted(tables):
-                _add_table(con, name, Path(tables[name]), out.parent)
+                relative = _add_table(con, name, Path(tables[name]), out.parent)
+                if relative is not None:
+                    views[name] = relative
+            _add_files(con, views)
             _add_tree(con, tree)
             _check_tags(con, tree, Path(tables["motion_tags"]))
             _add_search(con, facets=True)
@@ -110,10 +144,41 @@ def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -
         _remove(tmp)
 
 
+def remove_leftovers(out: str | Path, started: float) -> list[Path]:
+    """Delete the temporary files (``.<name>.<pid>.tmp``, ``.tmp.wal``) of dead builds of ``out``.
+
+    A file is a dead build's when no process ``pid`` runs, or when one does (the id was reused)
+    but no DuckDB holds a lock on the file and it was last written before ``started`` (the
+    current build's start, seconds since the epoch). This process's own files are left alone.
+    Returns the files removed.
+    """
+    out = Path(out)
+    pattern = re.compile(rf"\.{re.escape(out.name)}\.([0-9]+)\.tmp(\.wal)?")
+    removed = []
+    for path in sorted(out.parent.iterdir()):
+        match = pattern.fullmatch(path.name)
+        if match is None or int(match.group(1)) == os.getpid():
+            continue
+        database = path.with_name(path.name.removesuffix(".wal"))
+        try:
+            dead = not _running(int(match.group(1))) or (
+                not _locked(database) and path.stat().st_mtime < started
+            )
+        except FileNotFoundError:
+            continue  # removed meanwhile, by another build
+        if dead:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed
+
+
 def connect(
     path: str | Path = DEFAULT_INDEX, *, read_only: bool = True
 ) -> duckdb.DuckDBPyConnection:
-    """Open an index (read-only by default: any number of processes at once) and check it."""
+    """Open an index (read-only by default: any number of processes at once) and check it.
+
+    The views read their Parquet files from any working directory (see the module docstring).
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(
@@ -137,8 +202,71 @@ def connect(
             f"unsupported index {info.get('format')} version {info.get('version')}; "
             f"expected {FORMAT} version {VERSION}: rebuild it",
         )
-    con.execute("SET file_search_path = ?", [str(path.parent.resolve())])
+    folder = path.parent.resolve()
+    con.execute("SET GLOBAL file_search_path = ?", [str(folder)])
+    files = con.execute("SELECT table_name, path FROM index_files ORDER BY table_name").fetchall()
+    for name, relative in files:
+        if not _misleading(folder, relative):
+            continue
+        parquet = folder / relative
+        try:
+            con.execute(
+                f'CREATE TEMP VIEW "{name}" AS SELECT * FROM read_parquet({_literal(str(parquet))})'
+            )
+        except duckdb.Error as exc:
+            con.close()
+            raise InputError(
+                parquet, f"cannot read the Parquet file of view {name}: {exc}"
+            ) from None
     return con
+
+
+def contents(db: str | Path | duckdb.DuckDBPyConnection) -> dict[str, str]:
+    """A SHA-256 of every table, view and macro of an index, by ``"<kind> <name>"``.
+
+    What a reader sees, in a canonical form: an object's name, comment and definition (a
+    view's SQL, a macro's body), its columns (name, type, comment) in order, and its rows as
+    DuckDB's text of each row, sorted. Two indexes hold the same data exactly when their
+    contents are equal, whatever the bytes of their files (which differ from build to build).
+    ``db`` is an index file or an open connection (e.g. :func:`annotations_database`).
+    """
+    if isinstance(db, str | Path):
+        with connect(db) as con:
+            return contents(con)
+    objects = db.execute("""
+        SELECT 'table', table_name, comment, NULL FROM duckdb_tables()
+        WHERE database_name = current_database() AND NOT temporary
+        UNION ALL
+        SELECT 'view', view_name, comment, sql FROM duckdb_views()
+        WHERE database_name = current_database() AND NOT internal AND NOT temporary
+        UNION ALL
+        SELECT 'macro', function_name, comment, macro_definition FROM duckdb_functions()
+        WHERE database_name = current_database() AND NOT internal
+          AND function_type IN ('macro', 'table_macro')
+        ORDER BY 1, 2
+    """).fetchall()
+    found = {}
+    for kind, name, comment, definition in objects:
+        hasher = hashlib.sha256(repr((name, comment, definition)).encode())
+        if kind != "macro":
+            columns = db.execute(
+                "SELECT column_name, data_type, comment FROM duckdb_columns() "
+                "WHERE database_name = current_database() AND table_name = ? "
+                "ORDER BY column_index",
+                [name],
+            ).fetchall()
+            hasher.update(repr(columns).encode())
+            rows = db.sql(f'SELECT md5(CAST(t AS VARCHAR)) AS h FROM "{name}" AS t ORDER BY h')
+            for batch in rows.to_arrow_reader():
+                hasher.update("".join(batch.column(0).to_pylist()).encode())
+        found[f"{kind} {name}"] = hasher.hexdigest()
+    return found
+
+
+def digest(db: str | Path | duckdb.DuckDBPyConnection) -> str:
+    """One SHA-256 of an index's :func:`contents`."""
+    lines = "".join(f"{key}\t{value}\n" for key, value in sorted(contents(db).items()))
+    return hashlib.sha256(lines.encode()).hexdigest()
 
 
 def is_viewed(name: str) -> bool:
@@ -260,35 +388,99 @@ def _remove(path: Path) -> None:
         candidate.unlink(missing_ok=True)
 
 
+def _misleading(folder: Path, relative: str) -> bool:
+    """Whether DuckDB would read another file than ``folder / relative`` for ``relative``: one
+    at that path from the working directory, which it tries first."""
+    try:
+        near = Path.cwd() / relative
+        return near.is_file() and not near.samefile(folder / relative)
+    except OSError:  # no working directory, or the index's own file is missing
+        return False
+
+
+def _running(pid: int) -> bool:
+    """Whether a process with this id exists (POSIX)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):
+        return False
+    except PermissionError:
+        return True  # another user's process
+    return True
+
+
+def _locked(database: Path) -> bool:
+    """Whether some process holds a lock on a DuckDB file (a writer holds one while open)."""
+    import fcntl  # POSIX; imported here so that reading an index needs no more
+
+    try:
+        handle = database.open("rb")
+    except OSError:
+        return False
+    with handle:
+        try:
+            fcntl.lockf(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.lockf(handle, fcntl.LOCK_UN)
+    return False
+
+
 def _literal(text: str) -> str:
     """A SQL string literal of our own text (file paths, descriptions), quotes doubled."""
     return "'" + text.replace("'", "''") + "'"
 
 
-def _add_table(con: duckdb.DuckDBPyConnection, name: str, parquet: Path, folder: Path) -> None:
-    """A view (per-frame tables) or sorted copy of one Parquet table, with its descriptions."""
+def _add_table(
+    con: duckdb.DuckDBPyConnection, name: str, parquet: Path, folder: Path
+) -> str | None:
+    """A view (per-frame tables) or sorted copy of one Parquet table, with its descriptions.
+
+    Returns a view's path relative to ``folder`` (what the view reads), None for a table.
+    """
     try:
         pq.read_schema(parquet)
     except (OSError, pa.ArrowInvalid) as exc:
         raise InputError(parquet, f"cannot read the Parquet table: {exc}") from None
-    relative = os.path.relpath(parquet.resolve(), folder.resolve())
-    source = f"read_parquet({_literal(relative)})"
     spec = TABLES.get(name)
+    relative = None
     if is_viewed(name):
-        con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM {source}')
+        relative = os.path.relpath(parquet.resolve(), folder.resolve())
+        con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet({_literal(relative)})')
         kind = "VIEW"
     else:
         order = ", ".join(f'"{c}"' for c in spec.primary_key) if spec else "ALL"
+        source = f"read_parquet({_literal(str(parquet.resolve()))})"
         con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM {source} ORDER BY {order}')
         kind = "TABLE"
     if spec is None:
-        return
+        return relative
     con.execute(f'COMMENT ON {kind} "{name}" IS {_literal(spec.description)}')
     if kind == "TABLE":
         for column in spec.columns:
             con.execute(
                 f'COMMENT ON COLUMN "{name}"."{column.name}" IS {_literal(column.description)}'
             )
+    return relative
+
+
+def _add_files(con: duckdb.DuckDBPyConnection, views: Mapping[str, str]) -> None:
+    """index_files: the Parquet file of each view (name -> path relative to the index)."""
+    files = pa.table(
+        {
+            "table_name": pa.array(list(views), pa.string()),
+            "path": pa.array(list(views.values()), pa.string()),
+        }
+    )
+    con.register("_arrow", files)
+    con.execute("CREATE TABLE index_files AS SELECT * FROM _arrow ORDER BY table_name")
+    con.unregister("_arrow")
+    con.execute(
+        "COMMENT ON TABLE index_files IS 'The Parquet file each view reads, relative to the "
+        "folder of the index file.'"
+    )
 
 
 def _add_tree(con: duckdb.DuckDBPyConnection, tree: Tree) -> None:
@@ -361,8 +553,16 @@ def _number(column: str) -> str:
     return f"CASE WHEN isnan({column}) THEN NULL ELSE {column} END"
 
 
+def _fold(values: pa.ChunkedArray) -> pa.Array:
+    """:func:`motiondb.query.fold` of a column (a DuckDB Arrow function): once per value."""
+    coded = pc.dictionary_encode(values.combine_chunks())
+    folded = pa.array([fold(v) for v in coded.dictionary.to_pylist()], pa.string())
+    return folded.take(coded.indices)
+
+
 def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
     """search_rows, search_motions, search_pages, search_subjects, search_objects, index_info."""
+    con.create_function("motiondb_fold", _fold, [VARCHAR], VARCHAR, type="arrow")
     con.execute("""
         CREATE TEMP TABLE _keyed AS
         SELECT (row_number() OVER (ORDER BY motion_id) - 1)::INTEGER AS motion_key, *
@@ -392,8 +592,10 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
             FROM fit_summary GROUP BY motion_id
         )
         SELECT mo.motion_key, mo.motion_id, {_number("mo.duration_s")} AS duration_s,
-               mo.n_subjects, mo.institution_id, i.name AS institution_name,
-               mo.project_id, p.name AS project_name, f.fit_error_m
+               mo.n_subjects, motiondb_fold(mo.institution_id) AS institution_id,
+               motiondb_fold(i.name) AS institution_name,
+               motiondb_fold(mo.project_id) AS project_id,
+               motiondb_fold(p.name) AS project_name, f.fit_error_m
         FROM _keyed AS mo
         LEFT JOIN institutions AS i ON i.institution_id = mo.institution_id
         LEFT JOIN projects AS p ON p.project_id = mo.project_id
@@ -433,7 +635,8 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
         con.execute(f"DROP TABLE {temporary}")
     con.execute(f"""
         CREATE TABLE search_subjects AS
-        SELECT m.motion_key, s.subject_id, s.sex, {_number("s.age_years")} AS age_years,
+        SELECT m.motion_key, s.subject_id, motiondb_fold(s.sex) AS sex,
+               {_number("s.age_years")} AS age_years,
                {_number("s.height_m")} AS height_m, {_number("s.mass_kg")} AS mass_kg
         FROM motion_subjects AS ms
         JOIN search_motions AS m ON m.motion_id = ms.motion_id
@@ -442,12 +645,14 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
     """)
     con.execute("""
         CREATE TABLE search_objects AS
-        SELECT m.motion_key, mo.object_id, o.label
+        SELECT m.motion_key, motiondb_fold(mo.object_id) AS object_id,
+               motiondb_fold(o.label) AS label
         FROM motion_objects AS mo
         JOIN search_motions AS m ON m.motion_id = mo.motion_id
         LEFT JOIN objects AS o ON o.object_id = mo.object_id
         ORDER BY m.motion_key, mo.object_id
     """)
+    con.remove_function("motiondb_fold")
     con.execute("CREATE TABLE index_info (key VARCHAR, value VARCHAR)")
     con.executemany(
         "INSERT INTO index_info VALUES (?, ?)",

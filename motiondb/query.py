@@ -36,8 +36,8 @@ ambiguous term is an error listing the candidate paths, an unknown one an error 
 suggestions. A tag matches a motion tagged with that node or any node below it, so
 ``locomotion/bipedal`` finds walks, runs and jumps.
 
-Facets (names case-insensitive; text values compared case-insensitively; numbers are
-``-?[0-9]+(.[0-9]+)?``):
+Facets (names case-insensitive; text values compared as tags are, by :func:`fold`: Unicode
+case folding, whitespace collapsed; numbers are ``-?[0-9]+(.[0-9]+)?``):
 
 ========== ================ ===============================================================
 facet      values           matches a motion ...
@@ -67,9 +67,23 @@ not both (``age:20..30``, ``duration:10..``). Text facets take only ``:`` (``sex
 may be two people. A motion whose value is missing (no fit, unknown age) never matches the
 facet, and so matches its ``NOT``. Unknown facet names and values are errors with suggestions.
 
+Limits. A query is at most :data:`MAX_QUERY_LENGTH` (100,000) characters, nests at most
+:data:`MAX_DEPTH` (32) levels, where each ``(`` and each ``NOT`` opens a level (``NOT (walk)``
+is 2 levels, ``walk OR run OR ...`` 0, however long), and tests at most :data:`MAX_FACETS`
+(100) different facets (``has:`` is not counted; a facet repeated with the same value, up to
+case, counts once; each costs the database a pass over its table). It may not contain
+control characters (Unicode category Cc, except tab, line feed, vertical tab, form feed and
+carriage return, which are whitespace), invisible format characters (Cf: bidirectional marks
+and overrides such as U+200F and U+202E, zero-width spaces, U+FEFF) or lone surrogates (Cs).
+Within these limits any query is evaluated (a flat chain of 12,000 terms as well); beyond them
+it is an error.
+
 Errors (:class:`QueryError`) carry ``position``, the 0-based offset (in characters, i.e. code
 points) of the offending token in the query, its ``length``, and for tags the ``candidates``
-or ``suggestions`` of the tree; the message shows the query with the token underlined.
+or ``suggestions`` of the tree; the message shows the query with the token underlined (a
+window of the query around it when the query is long; whitespace shown as spaces and
+forbidden characters as U+FFFD). Every failure of a query, whether in parsing, resolving or
+evaluating it against the index, is a QueryError.
 
 Compilation. :func:`compile_query` turns a query into one parameterised DuckDB statement over
 the index's search tables (:mod:`motiondb.index`). Motions are numbered by ``motion_key`` (their
@@ -77,23 +91,28 @@ rank by id) and cut into pages of :data:`PAGE_BITS`: ``search_pages`` has a row 
 set of motions is a bitmap per page, a DuckDB ``BIT`` string whose bit ``k % PAGE_BITS`` on page
 ``k // PAGE_BITS`` stands for motion ``k``. A tag is the page's column ``tag_<n>`` for the node
 at position ``n`` of the tree (the motions tagged with the node or a node below it, computed
-when the index is built), ``has:`` its column ``has_<value>``; any other facet is aggregated
-with ``bitstring_agg`` from the rows of its search table that its predicate selects, and joined
-by page. AND, OR and NOT are ``&``, ``|`` and ``~`` (masked with the page's ``all_bits``), so
-``SELECT u.page, <bits> FROM search_pages u ... ORDER BY u.page`` is exactly the set algebra
-above, a page at a time. :func:`motion_ids` and :func:`search` expand the bits into motion keys
-and fetch only the matching rows. Every value from the query is a bound ``?`` parameter; only
-the tree's own structure (which column a node's bitmap is in) and constants of the index layout
-shape the SQL text.
+when the index is built), ``has:`` its column ``has_<value>``; the other facets are aggregated
+from their search table, one joined subquery per table with a column
+``bitstring_agg(...) FILTER (WHERE <predicate>)`` per distinct facet. AND, OR and NOT are ``&``,
+``|`` and ``~`` (masked with the page's ``all_bits``), so ``SELECT u.page, <bits> FROM
+search_pages u ... ORDER BY u.page`` is exactly the set algebra above, a page at a time. Chains
+of AND and OR are flattened, their repeated operands dropped and the rest combined as a
+balanced tree, and ``NOT NOT x`` is ``x``, so the SQL expression nests about
+``MAX_DEPTH * (2 + log2(terms))`` levels at most, well within DuckDB's limit of 1000.
+:func:`motion_ids` and :func:`search` expand the bits into motion keys and fetch only the
+matching rows. Every value from the query is a bound ``?`` parameter; only the tree's own
+structure (which column a node's bitmap is in) and constants of the index layout shape the SQL
+text.
 """
 
 from __future__ import annotations
 
 import difflib
 import re
+import unicodedata
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -109,6 +128,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FACETS",
+    "MAX_DEPTH",
+    "MAX_FACETS",
+    "MAX_QUERY_LENGTH",
     "And",
     "CompiledQuery",
     "Facet",
@@ -119,6 +141,7 @@ __all__ = [
     "Tag",
     "Token",
     "compile_query",
+    "fold",
     "matching_keys",
     "motion_ids",
     "parse",
@@ -129,11 +152,35 @@ __all__ = [
 PAGE_BITS = 16384
 """Motions per page of the search bitmaps (2 KiB ``BIT`` strings, stored inline by DuckDB)."""
 
+MAX_QUERY_LENGTH = 100_000
+"""Longest query, in characters."""
+MAX_DEPTH = 32
+"""Deepest nesting of a query: each ``(`` and each ``NOT`` opens a level."""
+MAX_FACETS = 100
+"""Most distinct facet tests in a query (``has:`` not counted; repeats count once)."""
+
 KEYWORDS = ("AND", "OR", "NOT")
 _OPERATORS = ("<=", ">=", "<", ">", "=", ":")
 _FACET_CHARS = re.compile(r"[:<>=]")
 _NUMBER = re.compile(r"-?[0-9]+(?:\.[0-9]+)?")
-_SPECIAL = set('()"')
+_TOKEN = re.compile(r'\s+|[()"]|[^\s()"]+')
+"""Whitespace, a parenthesis or quote, or a word (the text up to the next of these)."""
+_UNUSUAL = re.compile(r"[^\t-\r -~]")
+"""Characters that need a look at their Unicode category (all but printable ASCII and \\t-\\r)."""
+_FORBIDDEN = {
+    "Cc": "a control character",
+    "Cf": "an invisible format character",
+    "Cs": "a lone surrogate",
+}
+_CONTEXT = 60
+"""Characters of the query shown on each side of the marked term in an error message."""
+_CUT = 40
+"""Longest text of the query quoted in an error message's problem."""
+
+
+def fold(text: str) -> str:
+    """The form text is compared in: whitespace runs collapsed, Unicode case-folded (as tags)."""
+    return " ".join(text.split()).casefold()
 
 
 class QueryError(InputError):
@@ -154,11 +201,39 @@ class QueryError(InputError):
         self.length = max(1, length)
         self.candidates = tuple(candidates)
         self.suggestions = tuple(suggestions)
-        underline = " " * position + "^" * self.length
+        shown, underline = _marked(query, position, self.length)
         super().__init__(
-            "query", f"{problem}\n  {query}\n  {underline}", field=f"column {position + 1}"
+            "query", f"{problem}\n  {shown}\n  {underline}", field=f"column {position + 1}"
         )
         self.short = problem
+
+
+def _cut(text: str) -> str:
+    """``text`` for a message: at most :data:`_CUT` characters, ``…`` marking a cut."""
+    return text if len(text) <= _CUT else text[: _CUT - 1] + "\u2026"
+
+
+def _shown(text: str) -> str:
+    """``text`` quoted for a message (cut as :func:`_cut`)."""
+    return repr(_cut(text))
+
+
+def _marked(query: str, position: int, length: int) -> tuple[str, str]:
+    """The query (a window of it around the term, when long) and a line of ``^`` under the term.
+
+    One character of display per character of the query: whitespace as a space, forbidden
+    characters as U+FFFD, so that the marks line up and nothing reorders or hides the text.
+    """
+    start = max(0, position - _CONTEXT)
+    end = min(len(query), position + min(length, _CONTEXT) + _CONTEXT)
+    text = "".join(
+        " " if c.isspace() else "\ufffd" if unicodedata.category(c) in _FORBIDDEN else c
+        for c in query[start:end]
+    )
+    before = "\u2026" if start > 0 else ""
+    after = "\u2026" if end < len(query) else ""
+    marks = max(1, min(length, end - position))
+    return before + text + after, " " * (len(before) + position - start) + "^" * marks
 
 
 # --- tokens -------------------------------------------------------------------------------------
@@ -177,26 +252,44 @@ class Token:
 
 
 def tokenize(query: str) -> list[Token]:
-    """Split a query into tokens; QueryError on an unterminated or empty quoted string."""
+    """Split a query into tokens.
+
+    QueryError on a query longer than :data:`MAX_QUERY_LENGTH`, a forbidden character (see the
+    module docstring) and an unterminated or empty quoted string.
+    """
+    if len(query) > MAX_QUERY_LENGTH:
+        raise QueryError(
+            query,
+            MAX_QUERY_LENGTH,
+            f"the query is {len(query):,} characters long; the limit is {MAX_QUERY_LENGTH:,}",
+            length=len(query) - MAX_QUERY_LENGTH,
+        )
+    for unusual in _UNUSUAL.finditer(query):
+        char = unusual.group()
+        kind = _FORBIDDEN.get(unicodedata.category(char))
+        if kind is not None:
+            name = unicodedata.name(char, "")
+            raise QueryError(
+                query,
+                unusual.start(),
+                f"the query contains {kind}, U+{ord(char):04X}{f' ({name})' if name else ''}: "
+                "delete it",
+            )
     tokens: list[Token] = []
-    i, n = 0, len(query)
-    while i < n:
-        char = query[i]
-        if char.isspace():
-            i += 1
-        elif char in "()":
-            tokens.append(Token(char, char, i, 1))
-            i += 1
-        elif char == '"':
-            text, end = _quoted(query, i)
-            tokens.append(Token("TAG", text, i, end - i, quoted=True))
-            i = end
+    i = 0
+    while (found := _TOKEN.match(query, i)) is not None:
+        text, start, i = found.group(), found.start(), found.end()
+        if text[0].isspace():
+            continue
+        if text in ("(", ")"):
+            token = Token(text, text, start, 1)
+        elif text == '"':
+            quoted, end = _quoted(query, start)
+            token = Token("TAG", quoted, start, end - start, quoted=True)
         else:
-            start = i
-            while i < n and not query[i].isspace() and query[i] not in _SPECIAL:
-                i += 1
-            tokens.append(_word(query, start, i))
-            i = tokens[-1].position + tokens[-1].length
+            token = _word(query, start, i)
+        tokens.append(token)
+        i = token.position + token.length
     return tokens
 
 
@@ -322,11 +415,25 @@ def parse(query: str, tree: Tree, *, facets: bool = True) -> Expr:
 
 
 class _Parser:
-    """Recursive descent over the token list, one method per grammar rule."""
+    """Recursive descent over the token list, one method per grammar rule; ``depth`` counts the
+    open levels (``(`` and ``NOT``), bounded by :data:`MAX_DEPTH` (and so is the recursion)."""
 
     def __init__(self, query: str, tokens: list[Token], tree: Tree, facets: bool) -> None:
         self.query, self.tokens, self.tree, self.facets = query, tokens, tree, facets
         self.at = 0
+        self.depth = 0
+        self.facet_keys: set[tuple[str, str, tuple[Any, ...]]] = set()
+        self.resolved: dict[str, str] = {}  # tag text -> node id, for terms written again
+
+    def open_level(self, token: Token) -> None:
+        """Enter the level that ``token`` opens; QueryError beyond :data:`MAX_DEPTH`."""
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.fail(
+                token,
+                f"the query nests more than {MAX_DEPTH} levels deep (each '(' and each NOT "
+                "opens one): simplify it",
+            )
 
     def peek(self) -> Token | None:
         return self.tokens[self.at] if self.at < len(self.tokens) else None
@@ -339,7 +446,8 @@ class _Parser:
             raise self.fail(token, "unmatched ')'")
         raise self.fail(
             token,
-            f"expected AND or OR before {token.text!r}: two terms need an operator between them",
+            f"expected AND or OR before {_shown(token.text)}: "
+            "two terms need an operator between them",
         )
 
     def or_expr(self) -> Expr:
@@ -359,8 +467,11 @@ class _Parser:
     def not_expr(self) -> Expr:
         token = self.peek()
         if token is not None and token.kind == "NOT":
+            self.open_level(token)
             self.at += 1
-            return Not(self.not_expr())
+            operand = self.not_expr()
+            self.depth -= 1
+            return Not(operand)
         return self.primary()
 
     def primary(self) -> Expr:
@@ -370,13 +481,14 @@ class _Parser:
             raise QueryError(
                 self.query,
                 last.position,
-                f"the query ends after {last.text!r}: expected a tag, a facet or '('",
+                f"the query ends after {_shown(last.text)}: expected a tag, a facet or '('",
                 length=last.length,
             )
         if token.kind in ("AND", "OR", ")"):
-            raise self.fail(token, f"expected a tag, a facet or '(' but found {token.text!r}")
+            raise self.fail(token, f"expected a tag, a facet or '(' but found {_shown(token.text)}")
         self.at += 1
         if token.kind == "(":
+            self.open_level(token)
             inner = self.or_expr()
             close = self.peek()
             if close is None:
@@ -384,27 +496,43 @@ class _Parser:
             if close.kind != ")":
                 self.unexpected(close)
             self.at += 1
+            self.depth -= 1
             return inner
         if token.kind == "FACET":
-            return self.facet(token)
+            return self.counted(token, self.facet(token))
         return self.tag(token)
 
     def tag(self, token: Token) -> Tag:
+        node_id = self.resolved.get(token.text)
+        if node_id is not None:
+            return Tag(node_id, token.text, token.position)
         try:
-            node_id = self.tree.resolve(token.text)
+            node_id = self.resolved[token.text] = self.tree.resolve(token.text)
         except TaxonomyError as exc:
             if exc.candidates:
                 problem = (
-                    f"tag {token.text!r} is ambiguous: it matches {', '.join(exc.candidates)}; "
-                    "write more of the path"
+                    f"tag {_shown(token.text)} is ambiguous: it matches "
+                    f"{', '.join(exc.candidates)}; write more of the path"
                 )
             else:
                 hint = f"; did you mean: {', '.join(exc.suggestions)}?" if exc.suggestions else ""
-                problem = f"unknown tag {token.text!r}{hint}"
+                problem = f"unknown tag {_shown(token.text)}{hint}"
             raise self.fail(
                 token, problem, candidates=exc.candidates, suggestions=exc.suggestions
             ) from None
         return Tag(node_id, token.text, token.position)
+
+    def counted(self, token: Token, facet: Facet) -> Facet:
+        """``facet``, counted against :data:`MAX_FACETS`."""
+        if facet.name != "has":
+            self.facet_keys.add(_facet_key(facet))
+            if len(self.facet_keys) > MAX_FACETS:
+                raise self.fail(
+                    token,
+                    f"the query tests more than {MAX_FACETS} different facets (a facet repeated "
+                    "with the same value counts once): split it",
+                )
+        return facet
 
     def facet(self, token: Token) -> Facet:
         assert token.facet is not None
@@ -415,7 +543,7 @@ class _Parser:
             hint = f"did you mean: {', '.join(close)}? " if close else ""
             raise self.fail(
                 token,
-                f"unknown facet {name!r}: {hint}facets are {', '.join(FACETS)}; "
+                f"unknown facet {_shown(name)}: {hint}facets are {', '.join(FACETS)}; "
                 'quote a tag that contains ":<>=", e.g. "a:b"',
                 suggestions=close,
             )
@@ -432,17 +560,17 @@ class _Parser:
         if not value.strip():
             raise self.fail(value_token, f"facet {name!r} needs a value after ':'")
         if spec.kind == "choice":
-            chosen = value.strip().lower()
+            chosen = fold(value)
             if chosen not in spec.choices:
                 close = difflib.get_close_matches(chosen, spec.choices, n=1, cutoff=0.5)
                 hint = f"did you mean {close[0]}? " if close else ""
                 raise self.fail(
                     value_token,
-                    f"{name}:{value} is not a value of {name!r}: {hint}"
+                    f"{_shown(f'{name}:{value}')} is not a value of {name!r}: {hint}"
                     f"use one of {', '.join(spec.choices)}",
                 )
             return Facet(name, "=", (chosen,), token.position)
-        if name == "object" and value.strip().lower() == "any":
+        if name == "object" and fold(value) == "any":
             return Facet(name, "any", (), token.position)
         return Facet(name, "=", (value.strip(),), token.position)
 
@@ -457,7 +585,8 @@ class _Parser:
                 shown = Token("VALUE", text, value_token.position + offset, max(1, len(text)))
                 raise self.fail(
                     shown,
-                    f"facet {spec.name!r} needs a number{unit}, got {text!r} (e.g. {example})",
+                    f"facet {spec.name!r} needs a number{unit}, got {_shown(text)} "
+                    f"(e.g. {example})",
                 )
             return float(text)
 
@@ -474,7 +603,7 @@ class _Parser:
             return ">=", (number(low),)
         lo, hi = number(low), number(high, len(low) + 2)
         if lo > hi:
-            raise self.fail(value_token, f"empty range: {low} is greater than {high}")
+            raise self.fail(value_token, f"empty range: {_cut(low)} is greater than {_cut(high)}")
         return "between", (lo, hi)
 
 
@@ -487,12 +616,13 @@ class CompiledQuery:
 
     The statement yields ``(page, bits)`` for every page of ``search_pages`` in order: bit ``i``
     of ``bits`` (a ``BIT`` string of :data:`PAGE_BITS`) is set when the motion with
-    ``motion_key = page * PAGE_BITS + i`` matches.
+    ``motion_key = page * PAGE_BITS + i`` matches. ``query`` is the text it was compiled from.
     """
 
     sql: str
     params: tuple[Any, ...]
     expr: Expr
+    query: str = ""
 
 
 def compile_query(query: str, tree: Tree, *, facets: bool = True) -> CompiledQuery:
@@ -504,22 +634,27 @@ def compile_query(query: str, tree: Tree, *, facets: bool = True) -> CompiledQue
     expr = parse(query, tree, facets=facets)
     terms = _Terms({node.id: k for k, node in enumerate(tree.nodes)})
     bits = terms.bits(expr)
-    joins = "".join(
-        f"\nLEFT JOIN ({sql}) AS {alias} ON {alias}.page = u.page" for alias, sql in terms.joins
-    )
+    joins, params = terms.joins()
     sql = f"SELECT u.page, {bits} AS bits\nFROM search_pages AS u{joins}\nORDER BY u.page"
-    return CompiledQuery(sql, tuple(terms.params), expr)
+    return CompiledQuery(sql, params, expr, query)
+
+
+_SCOPES = {
+    "motion": ("search_motions", "m"),
+    "subject": ("search_subjects", "s"),
+    "object": ("search_objects", "o"),
+}
+"""Search table and its alias, by facet scope."""
 
 
 @dataclass
 class _Terms:
-    """Bitmap SQL of a query's leaves: tags as columns of ``search_pages u``, facets as joined
-    subqueries ``f0``, ``f1``, ... (one per distinct facet) with their parameters in order."""
+    """Bitmap SQL of a query's leaves: tags and ``has:`` as columns of ``search_pages u``, the
+    other facets as columns ``f_<scope>.b<n>`` of one joined subquery per search table."""
 
     keys: dict[str, int]
-    joins: list[tuple[str, str]] = field(default_factory=list)
-    params: list[Any] = field(default_factory=list)
-    aliases: dict[Facet, str] = field(default_factory=dict)
+    columns: dict[tuple[str, str, tuple[Any, ...]], str] = field(default_factory=dict)
+    predicates: dict[str, list[tuple[str, list[Any]]]] = field(default_factory=dict)
 
     def bits(self, expr: Expr) -> str:
         if isinstance(expr, Tag):
@@ -527,45 +662,77 @@ class _Terms:
         if isinstance(expr, Facet) and expr.name == "has":
             return f"u.has_{expr.values[0]}"  # a choice of FACETS, not the query's text
         if isinstance(expr, Facet):
-            return f"coalesce({self.alias(expr)}.bits, u.no_bits)"
+            return f"coalesce({self.column(expr)}, u.no_bits)"
         if isinstance(expr, Not):
+            if isinstance(expr.operand, Not):  # every set is within all_bits: ~~x is x
+                return self.bits(expr.operand.operand)
             return f"(u.all_bits & ~{self.bits(expr.operand)})"
-        joiner = " & " if isinstance(expr, And) else " | "
-        return "(" + joiner.join(self.bits(e) for e in expr.operands) + ")"
+        parts = list(dict.fromkeys(self.bits(e) for e in _flat(expr)))
+        return _balanced(parts, " & " if isinstance(expr, And) else " | ")
 
-    def alias(self, facet: Facet) -> str:
-        key = replace(facet, position=0)
-        if key not in self.aliases:
-            sql, params = _facet_sql(facet)
-            self.aliases[key] = f"f{len(self.joins)}"
-            self.joins.append((self.aliases[key], sql))
-            self.params.extend(params)
-        return self.aliases[key]
+    def column(self, facet: Facet) -> str:
+        """The column of a facet's bitmap; a facet repeated (up to case) shares one."""
+        spec = FACETS[facet.name]
+        key = _facet_key(facet)
+        if key not in self.columns:
+            predicates = self.predicates.setdefault(spec.scope, [])
+            self.columns[key] = f"f_{spec.scope}.b{len(predicates)}"
+            predicates.append(_predicate(spec, facet.operator, key[2]))
+        return self.columns[key]
+
+    def joins(self) -> tuple[str, tuple[Any, ...]]:
+        """The joined subqueries of the facets and their parameters, in order."""
+        sql: list[str] = []
+        params: list[Any] = []
+        for scope, predicates in self.predicates.items():
+            table, alias = _SCOPES[scope]
+            key = f"{alias}.motion_key"
+            bits = f"bitstring_agg(({key} % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1})"
+            columns = ", ".join(
+                f"{bits} FILTER (WHERE {where}) AS b{n}" for n, (where, _) in enumerate(predicates)
+            )
+            sql.append(
+                f"\nLEFT JOIN (SELECT {key} // {PAGE_BITS} AS page, {columns} "
+                f"FROM {table} AS {alias} GROUP BY page) AS f_{scope} ON f_{scope}.page = u.page"
+            )
+            params.extend(value for _, values in predicates for value in values)
+        return "".join(sql), tuple(params)
 
 
-def _facet_sql(facet: Facet) -> tuple[str, list[Any]]:
-    """The bitmap pages of the motions a facet selects, and the statement's parameters."""
-    spec = FACETS[facet.name]
-    alias = {"motion": "m", "subject": "s", "object": "o"}[spec.scope]
-    table = {"motion": "search_motions", "subject": "search_subjects", "object": "search_objects"}
-    params: list[Any] = []
-    if facet.operator == "any":
-        predicate = "true"
-    elif spec.kind == "number":
+def _facet_key(facet: Facet) -> tuple[str, str, tuple[Any, ...]]:
+    """What makes two facets the same test: name, operator and values (text folded)."""
+    values = tuple(fold(v) if isinstance(v, str) else v for v in facet.values)
+    return facet.name, facet.operator, values
+
+
+def _flat(expr: And | Or) -> Iterator[Expr]:
+    """The operands of an AND (OR), with those of AND (OR) operands taken in their place."""
+    for operand in expr.operands:
+        if type(operand) is type(expr):
+            yield from _flat(operand)
+        else:
+            yield operand
+
+
+def _balanced(parts: list[str], joiner: str) -> str:
+    """``parts`` joined by an associative operator as a balanced tree (depth log2 of n)."""
+    if len(parts) == 1:
+        return parts[0]
+    middle = len(parts) // 2
+    return f"({_balanced(parts[:middle], joiner)}{joiner}{_balanced(parts[middle:], joiner)})"
+
+
+def _predicate(spec: FacetSpec, operator: str, values: tuple[Any, ...]) -> tuple[str, list[Any]]:
+    """The condition on a search table's row for a facet (text values folded) and its values."""
+    alias = _SCOPES[spec.scope][1]
+    if operator == "any":
+        return "true", []
+    if spec.kind == "number":
         column = f"{alias}.{spec.columns[0]}"
-        between = facet.operator == "between"
-        predicate = f"{column} BETWEEN ? AND ?" if between else f"{column} {facet.operator} ?"
-        params.extend(facet.values)
-    else:
-        predicate = " OR ".join(f"lower({alias}.{c}) = lower(?)" for c in spec.columns)
-        params.extend(facet.values * len(spec.columns))
-    key = f"{alias}.motion_key"
-    sql = (
-        f"SELECT {key} // {PAGE_BITS} AS page, "
-        f"bitstring_agg(({key} % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1}) AS bits "
-        f"FROM {table[spec.scope]} AS {alias} WHERE {predicate} GROUP BY page"
-    )
-    return sql, params
+        if operator == "between":
+            return f"{column} BETWEEN ?::DOUBLE AND ?::DOUBLE", list(values)
+        return f"{column} {operator} ?::DOUBLE", list(values)
+    return " OR ".join(f"{alias}.{c} = ?" for c in spec.columns), list(values) * len(spec.columns)
 
 
 # --- running ------------------------------------------------------------------------------------
@@ -575,9 +742,26 @@ _HITS = "_motiondb_hits"
 """Name under which the matching motion keys are registered on the connection."""
 
 
+@contextmanager
+def _evaluating(query: str) -> Iterator[None]:
+    """A DuckDB error in the block as a QueryError marking the whole query (not a traceback)."""
+    import duckdb
+
+    try:
+        yield
+    except duckdb.InterruptException:
+        raise
+    except duckdb.Error as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise QueryError(
+            query, 0, f"the index could not evaluate the query: {first}", length=len(query)
+        ) from exc
+
+
 def matching_keys(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> np.ndarray:
     """The ``motion_key`` values (ascending, int32) of the motions a compiled query matches."""
-    rows = con.execute(compiled.sql, compiled.params).fetchall()
+    with _evaluating(compiled.query):
+        rows = con.execute(compiled.sql, compiled.params).fetchall()
     if not rows:
         return np.zeros(0, np.int32)
     flags = np.frombuffer("".join(bits for _, bits in rows).encode("ascii"), np.uint8)
@@ -601,7 +785,7 @@ def motion_ids(
 ) -> list[str]:
     """Ids of the motions matching ``query`` (sorted), on an open index connection."""
     keys = matching_keys(con, compile_query(query, tree, facets=facets))
-    with _registered(con, keys):
+    with _evaluating(query), _registered(con, keys):
         hits = con.sql(
             f"SELECT m.motion_key, m.motion_id FROM search_motions AS m SEMI JOIN {_HITS} AS h "
             "ON h.motion_key = m.motion_key"
@@ -626,9 +810,11 @@ def search(
     if isinstance(db, str | Path):
         with index.connect(db) as con:
             return search(con, query, tree=tree)
-    tree = tree if tree is not None else index.index_tree(db)
-    keys = matching_keys(db, compile_query(query, tree, facets=index.has_facets(db)))
-    with _registered(db, keys):
+    with _evaluating(query):
+        tree = tree if tree is not None else index.index_tree(db)
+        facets = index.has_facets(db)
+    keys = matching_keys(db, compile_query(query, tree, facets=facets))
+    with _evaluating(query), _registered(db, keys):
         return db.sql(
             f"SELECT r.* EXCLUDE (motion_key) FROM search_rows AS r SEMI JOIN {_HITS} AS h "
             "ON h.motion_key = r.motion_key ORDER BY r.motion_key"

@@ -334,7 +334,9 @@ def views_sql(info: DatasetInfo, tables: Sequence[PublishedTable]) -> str:
     lines = [
         f"-- DuckDB views over the Parquet tables of {info.name} {info.version}.",
         "-- Run in the release folder: duckdb motiondb.duckdb -c \".read views.sql\"",
-        "-- (paths are relative to DuckDB's working directory).",
+        "-- The views read tables/ relative to the release folder: start DuckDB in it, or",
+        "-- elsewhere first SET file_search_path = '<release folder>' (DuckDB tries the",
+        "-- working directory first and never the database file's folder).",
     ]
     for published in tables:
         table = TABLES[published.name]

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import copy
+import json
 import math
+import os
+import shutil
 import subprocess
 import sys
 import textwrap
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import duckdb
@@ -272,18 +278,6 @@ def test_opens_read_only_in_two_processes_at_once(built: Path, tmp_path: Path) -
         index.connect(built).execute("CREATE TABLE t (x INTEGER)")
 
 
-def dump(path: Path) -> dict[str, str]:
-    """Every table's rows (repr, so that NaN compares equal), by name."""
-    with index.connect(path) as con:
-        names = [
-            r[0]
-            for r in con.execute(
-                "SELECT table_name FROM duckdb_tables() ORDER BY table_name"
-            ).fetchall()
-        ]
-        return {n: repr(con.execute(f'SELECT * FROM "{n}"').fetchall()) for n in names}
-
-
 def test_failed_build_keeps_the_previous_index(built: Path, tmp_path: Path) -> None:
     data = dict(
         DATA, motion_tags=[*DATA["motion_tags"], {"motion_id": "m_run", "node_id": "sprnt"}]
@@ -291,10 +285,10 @@ def test_failed_build_keeps_the_previous_index(built: Path, tmp_path: Path) -> N
     paths = write_tables(tmp_path, data)
     out = tmp_path / "index" / "motiondb.duckdb"
     index.build_index(write_tables(tmp_path / "good"), load_tree(), out)
-    before = dump(out)
+    before = index.contents(out)
     with pytest.raises(InputError, match=r"motion_tags\.parquet.*\['sprnt'\]"):
         index.build_index(paths, load_tree(), out)
-    assert dump(out) == before
+    assert index.contents(out) == before
     assert sorted(p.name for p in out.parent.iterdir()) == ["motiondb.duckdb"]
     with pytest.raises(InputError, match="without the tables"):
         index.build_index({"motions": paths["motions"]}, load_tree(), out)
@@ -303,8 +297,225 @@ def test_failed_build_keeps_the_previous_index(built: Path, tmp_path: Path) -> N
         index.connect(tmp_path / "other.duckdb")
 
 
-def test_rebuild_gives_identical_contents(built: Path, tmp_path: Path) -> None:
-    again = tmp_path / "index" / "motiondb.duckdb"
-    index.build_index(write_tables(tmp_path / "tables"), load_tree(), again)
-    assert dump(again) == dump(built)
+# --- views from anywhere, builds killed or concurrent with readers, contents ---------------------
+
+MARKER_ROWS = [(0, 0.0), (1, 0.1), (2, 0.2)]
+
+
+def _markers(con: duckdb.DuckDBPyConnection) -> list[tuple]:
+    return con.execute("SELECT frame, x_m FROM markers ORDER BY frame").fetchall()
+
+
+def test_views_read_their_files_from_any_directory(tmp_path: Path, monkeypatch) -> None:
+    """From a working directory whose ../tables/ holds other files, in a cursor on another
+    thread, in a moved and a copied results folder, and plainly with file_search_path."""
+    results = tmp_path / "results"
+    out = results / "index" / "motiondb.duckdb"
+    index.build_index(write_tables(results / "tables"), load_tree(), out)
+    write_tables(tmp_path / "other" / "tables", {"markers": DATA["markers"][:1]})
+    (tmp_path / "other" / "index").mkdir()
+    monkeypatch.chdir(tmp_path / "other" / "index")  # DuckDB looks here first: ../tables/...
+    with index.connect(out) as con:
+        assert _markers(con) == MARKER_ROWS
+        monkeypatch.chdir("/")
+        with ThreadPoolExecutor(1) as pool:
+            assert pool.submit(lambda: _markers(con.cursor())).result() == MARKER_ROWS
+    moved, copied = tmp_path / "moved", tmp_path / "copied"
+    shutil.move(results, moved)
+    with index.connect(moved / "index" / "motiondb.duckdb") as con:
+        assert _markers(con) == MARKER_ROWS
+    shutil.copytree(moved, copied)
+    (moved / "tables" / "markers.parquet").unlink()  # the copy reads its own files
+    with index.connect(copied / "index" / "motiondb.duckdb") as con:
+        assert _markers(con) == MARKER_ROWS
+    plain = (
+        "import duckdb, sys; con = duckdb.connect(sys.argv[1], read_only=True); "
+        "con.execute('SET file_search_path = ?', [sys.argv[2]]); "
+        "print(con.execute('SELECT count(*) FROM markers').fetchone()[0])"
+    )
+    folder = copied / "index"
+    run = subprocess.run(
+        [sys.executable, "-c", plain, str(folder / "motiondb.duckdb"), str(folder)],
+        cwd="/",
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert run.stdout.strip() == "3"
+
+
+HOLDER = """
+import os, sys, time, duckdb
+con = duckdb.connect(os.path.join(sys.argv[1], f".motiondb.duckdb.{os.getpid()}.tmp"))
+con.execute("CREATE TABLE t AS SELECT range AS x FROM range(100000)")  # in the WAL
+print("ready", flush=True)
+time.sleep(600)
+"""
+
+
+def _holder(folder: Path) -> subprocess.Popen:
+    """A process writing a DuckDB file named as a build's temporary file, as a build does."""
+    process = subprocess.Popen(
+        [sys.executable, "-c", HOLDER, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    assert process.stdout.readline().strip() == "ready"
+    return process
+
+
+def _names(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_build_removes_the_files_of_killed_builds_only(tmp_path: Path) -> None:
+    out = tmp_path / "index" / "motiondb.duckdb"
+    out.parent.mkdir()
+    killed, alive = _holder(out.parent), _holder(out.parent)
+    killed.kill()
+    killed.wait()
+
+    def files(pid: int) -> list[str]:
+        return [f".motiondb.duckdb.{pid}.tmp", f".motiondb.duckdb.{pid}.tmp.wal"]
+
+    assert _names(out.parent) == sorted(files(killed.pid) + files(alive.pid))
+    reused = out.parent / f".motiondb.duckdb.{os.getppid()}.tmp"  # a running process's id
+    reused.write_bytes(b"not locked by anyone")
+    os.utime(reused, (1, 1))
+    (out.parent / ".other.duckdb.1.tmp").touch()
+    try:
+        index.build_index(write_tables(tmp_path / "tables"), load_tree(), out)
+        assert _names(out.parent) == sorted(
+            [".other.duckdb.1.tmp", "motiondb.duckdb", *files(alive.pid)]
+        )
+    finally:
+        alive.kill()
+        alive.wait()
+    recent = out.parent / f".motiondb.duckdb.{os.getppid()}.tmp"  # a build about to lock it
+    recent.touch()
+    assert index.remove_leftovers(out, time.time() - 60) == [
+        out.parent / files(alive.pid)[0],
+        out.parent / files(alive.pid)[1],
+    ]
+    assert recent.exists()
+    assert index.remove_leftovers(out, time.time() + 60) == [recent]
+    with index.connect(out) as con:
+        assert motion_ids(con, "walk", index.index_tree(con)) == ["m_pair", "m_walk"]
+
+
+READER = """
+import sys
+from pathlib import Path
+from motiondb import index
+from motiondb.query import motion_ids
+db, log, stop = sys.argv[1:]
+with open(log, "a") as out:
+    while not Path(stop).exists():
+        try:
+            with index.connect(db) as con:
+                walks = ",".join(motion_ids(con, "walk", index.index_tree(con)))
+                frames = con.execute("SELECT count(*) FROM markers").fetchone()[0]
+            print(f"{walks} {frames}", file=out, flush=True)
+        except Exception as exc:
+            print(f"error {exc!r}", file=out, flush=True)
+"""
+
+
+BUILDER = """
+import json, sys
+from motiondb.index import build_index
+from motiondb.taxonomy import load_tree
+build_index(json.loads(sys.argv[1]), load_tree(), sys.argv[2])
+"""
+
+
+def _killed_build(tables: dict[str, Path], out: Path) -> Path:
+    """Build in another process, killed (SIGKILL) while it writes; its temporary file."""
+    paths = json.dumps({name: str(path) for name, path in tables.items()})
+    build = subprocess.Popen([sys.executable, "-c", BUILDER, paths, str(out)])
+    partial = out.parent / f".{out.name}.{build.pid}.tmp"
+    deadline = time.monotonic() + 120
+    while not partial.exists():
+        assert build.poll() is None, "the build ended before it could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.002)
+    build.kill()
+    build.wait()
+    return partial
+
+
+def _reads(log: Path, after: int, count: int) -> list[str]:
+    """The reader's lines after the first ``after``, once there are ``count`` of them."""
+    deadline = time.monotonic() + 120
+    while len(lines := log.read_text().splitlines()[after:]) < count:
+        assert time.monotonic() < deadline, "the reader stopped reading"
+        time.sleep(0.02)
+    return lines
+
+
+def test_readers_see_the_old_or_the_new_index_during_rebuilds(tmp_path: Path) -> None:
+    """A process querying in a loop while the index is rebuilt, old and new in turn, once by a
+    build killed halfway: every read is one of the two versions, each rebuild is seen, the
+    killed one changes nothing and the next build removes what it left."""
+    data = copy.deepcopy(DATA)  # the new index: m_run is a walk too, and a frame more
+    data["motion_tags"].append({"motion_id": "m_run", "node_id": "walk"})
+    data["markers"].append(dict(DATA["markers"][-1], frame=3, time_s=0.03))
+    versions = {
+        "old": (write_tables(tmp_path / "old"), "m_pair,m_walk 3"),
+        "new": (write_tables(tmp_path / "new", data), "m_pair,m_run,m_walk 4"),
+    }
+    out = tmp_path / "index" / "motiondb.duckdb"
+    index.build_index(versions["old"][0], load_tree(), out)
+    log, stop = tmp_path / "reads.log", tmp_path / "stop"
+    log.touch()
+    reader = subprocess.Popen(
+        [sys.executable, "-c", READER, str(out), str(log), str(stop)], cwd="/"
+    )
+    try:
+        for version in ["new", "old", "killed", "new", "old", "new"]:
+            before = len(log.read_text().splitlines())
+            if version == "killed":
+                partial = _killed_build(versions["new"][0], out)
+                assert partial.exists()
+                assert set(_reads(log, len(log.read_text().splitlines()), 5)) == {
+                    versions["old"][1]
+                }
+                continue
+            tables, expected = versions[version]
+            index.build_index(tables, load_tree(), out)
+            deadline = time.monotonic() + 120
+            while expected not in log.read_text().splitlines()[before:]:
+                assert time.monotonic() < deadline, f"the reader never saw the {version} index"
+                time.sleep(0.02)
+    finally:
+        stop.touch()
+        assert reader.wait(timeout=120) == 0
+    reads = log.read_text().splitlines()
+    assert set(reads) == {expected for _, expected in versions.values()}, set(reads)
+    assert _names(out.parent) == ["motiondb.duckdb"]
+
+
+def test_contents_compare_what_readers_see(built: Path, tmp_path: Path) -> None:
+    """Equal for two builds of the same tables (their files' bytes differ), different exactly
+    where the data differs; also for in-memory annotation databases."""
+    again = tmp_path / "again" / "index" / "motiondb.duckdb"
+    index.build_index(write_tables(tmp_path / "again" / "tables"), load_tree(), again)
+    assert index.contents(again) == index.contents(built)
+    assert index.digest(again) == index.digest(built)
     assert again.stat().st_size == built.stat().st_size
+    data = copy.deepcopy(DATA)
+    data["subjects"][0]["height_m"] = 1.63
+    data["markers"][0]["x_m"] = 9.0
+    changed = tmp_path / "changed" / "index" / "motiondb.duckdb"
+    index.build_index(write_tables(tmp_path / "changed" / "tables", data), load_tree(), changed)
+    reference, other = index.contents(built), index.contents(changed)
+    assert reference.keys() == other.keys() and "macro subtree" in reference
+    differ = {key for key in reference if reference[key] != other[key]}
+    assert differ == {"table subjects", "table search_subjects", "view markers"}
+    assert index.digest(changed) != index.digest(built)
+    tree = load_tree()
+    pairs = [("a", "walk"), ("b", "run")]
+    with (
+        index.annotations_database(tree, pairs) as one,
+        index.annotations_database(tree, pairs) as two,
+        index.annotations_database(tree, pairs[:1]) as three,
+    ):
+        assert index.digest(one) == index.digest(two) != index.digest(three)

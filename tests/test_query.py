@@ -21,6 +21,7 @@ from motiondb.query import (
     QueryError,
     Tag,
     compile_query,
+    fold,
     matching_keys,
     motion_ids,
     parse,
@@ -126,7 +127,7 @@ def test_user_text_only_in_parameters(tree) -> None:
     hostile = "x'); DROP TABLE motions; --"
     compiled = compile_query(f'walk AND project:"{hostile}" AND object:{hostile[:2]}', tree)
     assert hostile not in compiled.sql and "x'" not in compiled.sql
-    assert hostile in compiled.params
+    assert fold(hostile) in compiled.params  # text values are bound folded, as the index holds them
     assert compiled.sql.count("?") == len(compiled.params)
 
 

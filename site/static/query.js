@@ -4,13 +4,21 @@
  * (motiondb.taxonomy.Tree.resolve: full path, path suffix, label or synonym) and the same facets
  * (sex, age, height, mass, subjects, object, has, institution, project, duration, error) with
  * the same rules: subject facets hold for one subject, a missing value never matches.
- * tests/test_site.py checks that both give the same motions for a list of queries.
+ * The same limits too: MAX_QUERY_LENGTH characters (code points), MAX_DEPTH levels of "(" and
+ * NOT, MAX_FACETS distinct facet tests, no control, format (bidirectional marks) or lone
+ * surrogate characters; AND and OR keep flat operand lists, so no query can exhaust the stack.
+ * tests/test_site.py and tests/test_query_hostile.py check that both give the same motions.
  */
 (function () {
   "use strict";
 
-  function norm(text) {
-    return text.split(/\s+/).filter(Boolean).join(" ").toLowerCase();
+  var MAX_QUERY_LENGTH = 100000, MAX_DEPTH = 32, MAX_FACETS = 100;
+  var FORBIDDEN = /(?![\t\n\v\f\r])[\p{Cc}\p{Cf}\p{Cs}]/u;
+
+  /* motiondb.query.fold: whitespace collapsed, case folded (str.casefold through upper and lower
+   * case, final sigma as sigma). */
+  function fold(text) {
+    return text.split(/\s+/).filter(Boolean).join(" ").toUpperCase().toLowerCase().replace(/\u03c2/g, "\u03c3");
   }
 
   function QueryError(message) {
@@ -34,23 +42,23 @@
       this.paths.push(p < 0 ? this.labels[i] : this.paths[p] + "/" + this.labels[i]);
       this.depths.push(p < 0 ? 0 : this.depths[p] + 1);
       if (p >= 0) this.children[p].push(i);
-      this.byPath[norm(this.paths[i])] = i;
-      this._name(norm(this.labels[i]), i, true);
-      for (var s = 0; s < this.synonyms[i].length; s++) this._name(norm(this.synonyms[i][s]), i, false);
+      this.byPath[fold(this.paths[i])] = i;
+      this._name(fold(this.labels[i]), i, true);
+      for (var s = 0; s < this.synonyms[i].length; s++) this._name(fold(this.synonyms[i][s]), i, false);
     }
   }
   TreeIndex.prototype._name = function (key, i, isLabel) {
     (this.byName[key] = this.byName[key] || []).push([i, isLabel]);
   };
   TreeIndex.prototype.nameMatch = function (i, segment) {
-    if (norm(this.labels[i]) === segment) return true;
-    for (var s = 0; s < this.synonyms[i].length; s++) if (norm(this.synonyms[i][s]) === segment) return false;
+    if (fold(this.labels[i]) === segment) return true;
+    for (var s = 0; s < this.synonyms[i].length; s++) if (fold(this.synonyms[i][s]) === segment) return false;
     return null;
   };
   /* Index of the one node a term names (see Tree.resolve); throws QueryError. */
   TreeIndex.prototype.resolve = function (term) {
     var anchored = term.trim().charAt(0) === "/";
-    var segments = term.split("/").map(norm).filter(Boolean);
+    var segments = term.split("/").map(fold).filter(Boolean);
     if (!segments.length) throw new QueryError("empty term");
     var exact = this.byPath[segments.join("/")];
     if (exact !== undefined) return exact;
@@ -109,7 +117,21 @@
     return [text.slice(start + 1, close), close + 1];
   }
 
+  /* Length in code points (as Python counts), not UTF-16 units: a surrogate pair is one. */
+  function codePoints(text) {
+    return text.length - (text.match(/[\uD800-\uDBFF][\uDC00-\uDFFF]/g) || []).length;
+  }
+
   function tokenize(text) {
+    if (text.length > MAX_QUERY_LENGTH) {
+      var length = codePoints(text);
+      if (length > MAX_QUERY_LENGTH) throw new QueryError("the query is " + length + " characters long; the limit is " + MAX_QUERY_LENGTH);
+    }
+    var bad = FORBIDDEN.exec(text);
+    if (bad) {
+      var code = bad[0].codePointAt(0).toString(16).toUpperCase();
+      throw new QueryError("the query contains a control, format or lone surrogate character, U+" + "0000".slice(code.length) + code + ": delete it");
+    }
     var tokens = [], i = 0, n = text.length;
     while (i < n) {
       var ch = text.charAt(i);
@@ -139,6 +161,10 @@
     return tokens;
   }
 
+  function facetKey(expr) {
+    return JSON.stringify([expr.name, expr.cmp, expr.values.map(function (v) { return typeof v === "string" ? fold(v) : v; })]);
+  }
+
   function numberValue(name, op, value) {
     function number(t) {
       if (!NUMBER.test(t)) throw new QueryError("facet '" + name + "' needs a number, got '" + t + "'");
@@ -165,35 +191,50 @@
     if (token.op !== ":") throw new QueryError("facet '" + token.name + "' takes ':', not '" + token.op + "'");
     if (!token.value.trim()) throw new QueryError("facet '" + token.name + "' needs a value after ':'");
     if (spec[0] === "choice") {
-      var chosen = token.value.trim().toLowerCase();
+      var chosen = fold(token.value);
       if (spec[2].indexOf(chosen) < 0) throw new QueryError(token.name + ":" + token.value + " is not a value of '" + token.name + "'");
       return { op: "facet", name: token.name, cmp: "=", values: [chosen] };
     }
-    if (token.name === "object" && token.value.trim().toLowerCase() === "any") return { op: "facet", name: "object", cmp: "any", values: [] };
+    if (token.name === "object" && fold(token.value) === "any") return { op: "facet", name: "object", cmp: "any", values: [] };
     return { op: "facet", name: token.name, cmp: "=", values: [token.value.trim()] };
   }
 
+  /* The parse tree: {op: "or" | "and", args: [...]}, {op: "not", a}, {op: "tag", node} or a
+   * facet; the recursion is bounded by MAX_DEPTH. */
   function parse(text, tree) {
-    var tokens = tokenize(text), at = 0;
+    var tokens = tokenize(text), at = 0, depth = 0, facets = {}, nFacets = 0;
     function peek() { return tokens[at]; }
     function fail(message) { throw new QueryError(message); }
     function unexpected(token) {
       if (token.kind === ")") fail("unmatched ')'");
       fail("expected AND or OR before '" + token.text + "': two terms need an operator between them");
     }
-    function orExpr() {
-      var left = andExpr();
-      while (peek() && peek().kind === "OR") { at++; left = { op: "or", a: left, b: andExpr() }; }
-      return left;
+    function openLevel() {
+      if (++depth > MAX_DEPTH) fail("the query nests more than " + MAX_DEPTH + " levels deep (each '(' and each NOT opens one): simplify it");
     }
-    function andExpr() {
-      var left = notExpr();
-      while (peek() && peek().kind === "AND") { at++; left = { op: "and", a: left, b: notExpr() }; }
-      return left;
+    function chain(op, keyword, next) {
+      var args = [next()];
+      while (peek() && peek().kind === keyword) { at++; args.push(next()); }
+      return args.length === 1 ? args[0] : { op: op, args: args };
     }
+    function orExpr() { return chain("or", "OR", andExpr); }
+    function andExpr() { return chain("and", "AND", notExpr); }
     function notExpr() {
-      if (peek() && peek().kind === "NOT") { at++; return { op: "not", a: notExpr() }; }
+      if (peek() && peek().kind === "NOT") {
+        openLevel();
+        at++;
+        var operand = notExpr();
+        depth--;
+        return { op: "not", a: operand };
+      }
       return primary();
+    }
+    function counted(expr) {
+      if (expr.name === "has") return expr;
+      var key = facetKey(expr);
+      if (!facets[key]) { facets[key] = true; nFacets++; }
+      if (nFacets > MAX_FACETS) fail("the query tests more than " + MAX_FACETS + " different facets (a facet repeated with the same value counts once): split it");
+      return expr;
     }
     function primary() {
       var token = peek();
@@ -201,13 +242,15 @@
       if (token.kind === "AND" || token.kind === "OR" || token.kind === ")") fail("expected a tag, a facet or '(' but found '" + token.text + "'");
       at++;
       if (token.kind === "(") {
+        openLevel();
         var inner = orExpr(), close = peek();
         if (!close) fail("'(' is never closed: add ')'");
         if (close.kind !== ")") unexpected(close);
         at++;
+        depth--;
         return inner;
       }
-      if (token.kind === "FACET") return facet(token);
+      if (token.kind === "FACET") return counted(facet(token));
       return { op: "tag", node: tree.resolve(token.text) };
     }
     if (!tokens.length) fail("empty query: write a tag, a facet or an expression");
@@ -229,34 +272,45 @@
   }
 
   function facetMatcher(expr, index) {
-    var spec = FACETS[expr.name], wanted = (expr.values[0] + "").toLowerCase();
+    var spec = FACETS[expr.name], wanted = fold(expr.values[0] + "");
+    function same(text) { return text !== null && text !== undefined && fold(text) === wanted; }
     if (expr.name === "has") return function (m) { return m[HAS[wanted]] === 1; };
     if (expr.name === "sex") {
-      return function (m) { return m.s.some(function (s) { var p = index.subjects[s]; return p && p[0] !== null && p[0].toLowerCase() === wanted; }); };
+      return function (m) { return m.s.some(function (s) { var p = index.subjects[s]; return p && same(p[0]); }); };
     }
     if (spec[1] === "subject") {
       return function (m) { return m.s.some(function (s) { var p = index.subjects[s]; return p && compare(p[spec[2]], expr.cmp, expr.values); }); };
     }
     if (expr.name === "object") {
       if (expr.cmp === "any") return function (m) { return m.o.length > 0; };
-      return function (m) {
-        return m.o.some(function (o) { var label = index.objects[o]; return o.toLowerCase() === wanted || (label !== null && label !== undefined && label.toLowerCase() === wanted); });
-      };
+      return function (m) { return m.o.some(function (o) { return same(o) || same(index.objects[o]); }); };
     }
     if (spec[0] === "text") {
       var names = expr.name === "institution" ? index.institutions : index.projects;
-      return function (m) {
-        var id = m[spec[2]], name = id === null ? null : names[id];
-        return (id !== null && id.toLowerCase() === wanted) || (name !== null && name !== undefined && name.toLowerCase() === wanted);
-      };
+      return function (m) { var id = m[spec[2]]; return same(id) || (id !== null && same(names[id])); };
     }
     return function (m) { return compare(m[spec[2]], expr.cmp, expr.values); };
   }
 
+  /* A test of a motion for a parse tree; AND and OR test their operands in a loop (repeated
+   * tags and facets once), so the call depth follows the nesting, not the number of terms. */
   function matcher(expr, tree, index) {
     switch (expr.op) {
-      case "or": { var a = matcher(expr.a, tree, index), b = matcher(expr.b, tree, index); return function (m) { return a(m) || b(m); }; }
-      case "and": { var c = matcher(expr.a, tree, index), d = matcher(expr.b, tree, index); return function (m) { return c(m) && d(m); }; }
+      case "or":
+      case "and": {
+        var seen = {}, tests = [];
+        expr.args.forEach(function (arg) {
+          var key = arg.op === "tag" ? "t" + arg.node : arg.op === "facet" ? "f" + facetKey(arg) : null;
+          if (key !== null && seen[key]) return;
+          if (key !== null) seen[key] = true;
+          tests.push(matcher(arg, tree, index));
+        });
+        var any = expr.op === "or";
+        return function (m) {
+          for (var k = 0; k < tests.length; k++) if (tests[k](m) === any) return any;
+          return !any;
+        };
+      }
       case "not": { var e = matcher(expr.a, tree, index); return function (m) { return !e(m); }; }
       case "tag": {
         var below = tree.below(expr.node);

@@ -16,6 +16,16 @@ Decisions, from what the reference files (``shared/data/c3d``) showed:
   becomes an :class:`~motiondb.errors.InputError` naming the file and the problem. Cheap checks
   (size, header key, parameter block pointer, processor type, record bounds, data length) run
   before any array is decoded.
+* Hostile files (fuzzed by ``tests/fuzzing.py``: a short run in the tests, ``python -m bench
+  fuzz_c3d`` for 10,000 mutants): every count is checked against the bytes it needs before
+  anything is allocated (frames × frame size, parameter dimensions, strings of no width, which
+  the section bounds). Counts, rates and scales may be stored as floats, so they must be finite
+  (counts whole, rates in (0, :data:`MAX_RATE_HZ`], scales non-zero): an unusable POINT or
+  ANALOG layout is an error, an unusable FORCE_PLATFORM or EVENT group is skipped with a
+  warning, as are more plates than the analog channels can serve (6 each). Infinite
+  coordinates are missing samples, infinite or NaN-scaled analog samples NaN. Labels keep the
+  characters read (a warning lists those with control characters); messages and warnings show
+  them escaped (:func:`printable`).
 * Processor types Intel (84), DEC (85, VAX F floats decoded exactly from their bit fields) and
   MIPS (86, big-endian) are supported.
 * Writer quirks accepted with a warning: parameter blocks under-declared (the section is taken
@@ -25,8 +35,8 @@ Decisions, from what the reference files (``shared/data/c3d``) showed:
 * Time: ``times[i] = (first_frame − 1 + i) / rate_hz``, seconds since the start of the capture,
   the time base of ``EVENT:TIMES``; analog sample ``j`` is at ``times[0] + j / analog.rate_hz``.
 * Markers are in metres (POINT:UNITS mm, cm or m; absent means mm, with a warning). A sample is
-  missing (NaN) when its residual word is negative, a coordinate is NaN, or x = y = z = 0
-  exactly (the convention of some writers). Points that ``POINT:ANGLES``, ``FORCES``,
+  missing (NaN) when its residual word is negative, a coordinate is NaN or infinite, or
+  x = y = z = 0 exactly (the convention of some writers). Points that ``POINT:ANGLES``, ``FORCES``,
   ``MOMENTS``, ``POWERS``, ``SCALARS`` or ``REACTIONS`` declare are model outputs, not markers:
   they are listed in ``model_outputs`` and left out of ``markers``.
 * Analog channels are (raw − OFFSET)·SCALE·GEN_SCALE in the file's units; with
@@ -42,7 +52,7 @@ Decisions, from what the reference files (``shared/data/c3d``) showed:
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -59,6 +69,9 @@ COP_MIN_FORCE_N = 50.0
 """Below this normal force the centre of pressure is undefined (NaN): well above the unloaded
 readings of real plates whose baseline is not zeroed (up to ~30 N in walking2.c3d)."""
 MODEL_OUTPUT_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+MAX_RATE_HZ = 1e6
+"""Highest frame rate accepted, far above any motion capture system: a higher one is a corrupt
+value (random bits read as a float are often ~1e38)."""
 
 MARKERS_SCHEMA = pa.schema(
     [
@@ -209,16 +222,33 @@ def _signed_byte(value: int) -> int:
     return value - 256 if value > 127 else value
 
 
+def printable(text: str) -> str:
+    """``text`` with control and other non-printable characters escaped (``\\x1b``): how labels
+    read from a file appear in messages and in text output."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _whole(value: float | None) -> int | None:
+    """``value`` as an int when it is a finite whole number, else None."""
+    if value is None or not math.isfinite(value) or value != round(value):
+        return None
+    return int(value)
+
+
+def _shown(value: float | None) -> str:
+    """A parameter value for a message: ``missing`` when absent."""
+    return "missing" if value is None else f"{value:g}"
+
+
 def _int16_dtype(processor: int) -> str:
     return ">i2" if processor == MIPS else "<i2"
 
 
 def _decode_floats(raw: bytes, processor: int) -> np.ndarray:
     """Decode 4-byte reals of the given processor type to float64."""
-    if processor == INTEL:
-        return np.frombuffer(raw, "<f4").astype(np.float64)
-    if processor == MIPS:
-        return np.frombuffer(raw, ">f4").astype(np.float64)
+    if processor in (INTEL, MIPS):
+        with np.errstate(invalid="ignore"):  # signalling NaNs stay NaN
+            return np.frombuffer(raw, "<f4" if processor == INTEL else ">f4").astype(np.float64)
     # DEC (VAX F): the first 16-bit word holds sign, exponent (bias 128) and the high fraction
     # bits; the value is 0.1fff… (binary) × 2^(exponent − 128), and exponent 0 means zero.
     words = np.frombuffer(raw, "<u2").reshape(-1, 2).astype(np.uint32)
@@ -302,6 +332,12 @@ def _param_record(data: bytes, body: int, end: int, processor: int) -> tuple[_Pa
         raise _CorruptError(
             f"its data ({size} bytes at byte {first}) runs past the section end ({end})"
         )
+    if kind == -1 and len(dims) > 1 and dims[0] == 0 and math.prod(dims[1:]) > end - first:
+        # Strings of width 0 take no bytes: their count is bounded by the section instead.
+        raise _CorruptError(
+            f"its dimensions {list(dims)} declare {math.prod(dims[1:])} empty strings, more "
+            f"than the {end - first} bytes left in the section"
+        )
     return _decode_param(kind, dims, data[first : first + size], processor), first + size
 
 
@@ -344,7 +380,7 @@ def _parse_records(
         offset_at = pos + 2 + name_len
         if offset_at + 2 > end:
             raise _CorruptError(f"record at byte {pos} runs past the section end ({end})")
-        name = data[pos + 2 : offset_at].decode("latin-1").strip().upper()
+        name = printable(data[pos + 2 : offset_at].decode("latin-1").strip().upper())
         offset = int(np.frombuffer(data[offset_at : offset_at + 2], int16)[0])
         param = None
         if group_id < 0:
@@ -465,19 +501,11 @@ class _Layout:
 def _layout(header: _Header, params: Params, path: str, warnings: list[str]) -> _Layout:
     if "POINT" not in params:
         raise InputError(path, "missing POINT group in the parameter section")
-    scale = _scalar(params, "POINT", "SCALE")
-    if scale is None:
-        warnings.append("POINT:SCALE missing; the header's scale factor is used")
-        scale = header.scale
-    elif (scale < 0) != (header.scale < 0):
-        warnings.append(
-            f"POINT:SCALE ({scale:g}) and the header ({header.scale:g}) disagree on integer or "
-            "float storage; POINT:SCALE is used"
-        )
+    scale = _point_scale(header, params, path, warnings)
     declared_start = _scalar(params, "POINT", "DATA_START", unsigned=True)
-    if declared_start is not None and int(declared_start) != header.data_start:
+    if declared_start is not None and declared_start != header.data_start:
         warnings.append(
-            f"POINT:DATA_START ({int(declared_start)}) differs from the header "
+            f"POINT:DATA_START ({declared_start:g}) differs from the header "
             f"({header.data_start}); the header is used"
         )
     if header.data_start <= header.parameter_block:
@@ -485,9 +513,9 @@ def _layout(header: _Header, params: Params, path: str, warnings: list[str]) -> 
             path, f"the header puts the data at block {header.data_start}, before the parameters"
         )
     used = _scalar(params, "POINT", "USED", unsigned=True)
-    if used is not None and int(used) != header.n_points:
+    if used is not None and used != header.n_points:
         warnings.append(
-            f"POINT:USED ({int(used)}) differs from the header ({header.n_points} points); "
+            f"POINT:USED ({used:g}) differs from the header ({header.n_points} points); "
             "the header is used"
         )
     n_frames = header.last_frame - header.first_frame + 1
@@ -508,11 +536,34 @@ def _layout(header: _Header, params: Params, path: str, warnings: list[str]) -> 
     )
 
 
+def _point_scale(header: _Header, params: Params, path: str, warnings: list[str]) -> float:
+    """POINT:SCALE (negative: float storage), else the header's; finite and non-zero."""
+    scale = _scalar(params, "POINT", "SCALE")
+    if scale is None or not math.isfinite(scale) or scale == 0:
+        warnings.append(
+            f"POINT:SCALE {'missing' if scale is None else f'invalid ({scale:g})'}; the header's "
+            "scale factor is used"
+        )
+        scale = header.scale
+    elif (scale < 0) != (header.scale < 0):
+        warnings.append(
+            f"POINT:SCALE ({scale:g}) and the header ({header.scale:g}) disagree on integer or "
+            "float storage; POINT:SCALE is used"
+        )
+    if not math.isfinite(scale) or scale == 0:
+        raise InputError(path, f"invalid scale factor {scale:g}", field="POINT:SCALE")
+    return scale
+
+
+def _valid_rate(rate: float | None) -> bool:
+    return rate is not None and math.isfinite(rate) and 0 < rate <= MAX_RATE_HZ
+
+
 def _rate_ratio(params: Params) -> int | None:
-    """ANALOG:RATE / POINT:RATE when it is a whole number."""
+    """ANALOG:RATE / POINT:RATE when both are valid rates and it is a whole number."""
     analog = _scalar(params, "ANALOG", "RATE")
     point = _scalar(params, "POINT", "RATE")
-    if not analog or not point:
+    if not _valid_rate(analog) or not _valid_rate(point):
         return None
     ratio = analog / point
     return round(ratio) if abs(ratio - round(ratio)) < 1e-3 else None
@@ -522,7 +573,8 @@ def _analog_layout(header: _Header, params: Params, warnings: list[str]) -> tupl
     """Analog channels and samples per marker frame, from the header checked against ANALOG."""
     if header.analog_words == 0:
         return 0, 1
-    used = int(_scalar(params, "ANALOG", "USED", unsigned=True) or 0)
+    declared = _scalar(params, "ANALOG", "USED", unsigned=True)
+    used = max(_whole(declared) or 0, 0)
     if (
         used == header.analog_words
         and header.analog_ratio > 1
@@ -539,7 +591,9 @@ def _analog_layout(header: _Header, params: Params, warnings: list[str]) -> tupl
     if header.analog_words % ratio:
         ratio = 1
     channels = header.analog_words // ratio
-    warnings.append(f"ANALOG:USED ({used}) does not fit the header; {channels} channels used")
+    warnings.append(
+        f"ANALOG:USED ({_shown(declared)}) does not fit the header; {channels} channels used"
+    )
     return channels, ratio
 
 
@@ -563,15 +617,23 @@ def _frames(data: bytes, layout: _Layout, processor: int, path: str) -> np.ndarr
 
 
 def _point_rate(header: _Header, params: Params, path: str, warnings: list[str]) -> float:
+    """POINT:RATE, else the header's rate; above 0 and at most :data:`MAX_RATE_HZ`."""
     rate = _scalar(params, "POINT", "RATE")
-    if rate is None or not math.isfinite(rate) or rate <= 0:
-        rate = header.rate_hz
-        warnings.append("POINT:RATE missing or invalid; the header's frame rate is used")
-    elif abs(rate - header.rate_hz) > 1e-3 * rate:
-        warnings.append(f"POINT:RATE ({rate:g} Hz) differs from the header ({header.rate_hz:g})")
-    if not math.isfinite(rate) or rate <= 0:
-        raise InputError(path, f"invalid frame rate {rate:g} Hz", field="POINT:RATE")
-    return rate
+    if _valid_rate(rate):
+        if abs(rate - header.rate_hz) > 1e-3 * rate:
+            warnings.append(
+                f"POINT:RATE ({rate:g} Hz) differs from the header ({header.rate_hz:g})"
+            )
+        return rate
+    if not _valid_rate(header.rate_hz):
+        raise InputError(
+            path,
+            f"invalid frame rate: {_shown(rate)} here, {header.rate_hz:g} Hz in the header "
+            f"(expected above 0 and at most {MAX_RATE_HZ:g} Hz)",
+            field="POINT:RATE",
+        )
+    warnings.append("POINT:RATE missing or invalid; the header's frame rate is used")
+    return header.rate_hz
 
 
 # --------------------------------------------------------------------------- markers
@@ -589,18 +651,37 @@ def unique_labels(
     """Suffix repeats within a prefix (``X``, ``X_2``, …); returns the labels and those repeated."""
     prefixes = [""] * len(labels) if prefixes is None else prefixes
     seen: set[tuple[str, str]] = set()
+    tried: dict[tuple[str, str], int] = {}  # suffixes below this are taken: linear, not O(n²)
     out: list[str] = []
     repeated: list[str] = []
     for prefix, label in zip(prefixes, labels, strict=True):
-        name, n = label, 1
+        n = tried.get((prefix, label), 1)
+        name = label if n == 1 else f"{label}_{n}"
         while (prefix, name) in seen:
             n += 1
             name = f"{label}_{n}"
+        tried[(prefix, label)] = n + 1
         if n > 1:
             repeated.append(label)
         seen.add((prefix, name))
         out.append(name)
     return tuple(out), tuple(dict.fromkeys(repeated))
+
+
+def _listed(texts: Iterable[str], limit: int = 100) -> str:
+    """Texts for a message: escaped, comma-separated, the first ``limit`` of them."""
+    shown = [printable(text) for text in texts]
+    return ", ".join(shown[:limit]) + (f", … ({len(shown)} in all)" if len(shown) > limit else "")
+
+
+def _warn_unprintable(what: str, texts: Iterable[str], warnings: list[str]) -> None:
+    """Warn about texts holding control or other non-printable characters (they are kept)."""
+    odd = [text for text in dict.fromkeys(texts) if not text.isprintable()]
+    if odd:
+        warnings.append(
+            f"{len(odd)} {what} hold control or non-printable characters, kept as read "
+            f"(shown escaped): {_listed(odd)}"
+        )
 
 
 def _named(
@@ -619,7 +700,7 @@ def _points(frames: np.ndarray, layout: _Layout) -> np.ndarray:
     """Point coordinates (n_frames, n_points, 3) in file units, NaN where missing."""
     block = frames[:, : 4 * layout.n_points].reshape(layout.n_frames, layout.n_points, 4)
     xyz = block[..., :3] if layout.is_float else block[..., :3] * layout.scale
-    missing = (block[..., 3] < 0) | np.isnan(xyz).any(axis=-1) | (xyz == 0).all(axis=-1)
+    missing = (block[..., 3] < 0) | ~np.isfinite(xyz).all(axis=-1) | (xyz == 0).all(axis=-1)
     return np.where(missing[..., None], np.nan, xyz)
 
 
@@ -661,10 +742,13 @@ def _markers(
     prefixes = tuple(pairs[i][0] for i in keep)
     labels, repeated = unique_labels([pairs[i][1] for i in keep], prefixes)
     if repeated:
-        warnings.append(f"duplicate marker labels suffixed _2, _3, …: {', '.join(repeated)}")
+        warnings.append(f"duplicate marker labels suffixed _2, _3, …: {_listed(repeated)}")
+    _warn_unprintable("marker labels", (f"{p}:{n}" if p else n for p, n in pairs), warnings)
     xyz = _points(frames, layout)[:, keep, :] * metres
     if xyz.size and np.isnan(xyz).all():
-        warnings.append("every marker sample is missing (negative residual, NaN or all zero)")
+        warnings.append(
+            "every marker sample is missing (negative residual, not finite or all zero)"
+        )
     dropped = tuple(name for _, name in pairs if name in outputs)
     return _Markers(xyz, labels, prefixes, dropped)
 
@@ -696,15 +780,25 @@ def _analog(
             offset = np.where(offset < 0, offset + 65536, offset)
     scale = _padded(_numbers(params, "ANALOG", "SCALE"), n, 1.0, "ANALOG:SCALE", warnings)
     gen_scale = _scalar(params, "ANALOG", "GEN_SCALE")
-    data = (raw - offset) * scale * (1.0 if gen_scale is None else gen_scale)
+    factor = scale * (1.0 if gen_scale is None else gen_scale)
     names = _named(_strings(params, "ANALOG", "LABELS"), n, "analog", "analog", warnings)
     unique, repeated = unique_labels(["time_s", *names])  # time_s: analog_frame's time column
     if repeated:
-        warnings.append(f"duplicate analog labels suffixed _2, _3, …: {', '.join(repeated)}")
+        warnings.append(f"duplicate analog labels suffixed _2, _3, …: {_listed(repeated)}")
+    invalid = ~(np.isfinite(offset) & np.isfinite(factor))
+    if invalid.any():
+        warnings.append(
+            "ANALOG:OFFSET, SCALE or GEN_SCALE is not finite for channels "
+            f"{_listed(np.array(unique[1:])[invalid])}; their samples are NaN"
+        )
+    with np.errstate(invalid="ignore"):  # inf · 0 and inf − inf: NaN, as the next line makes
+        data = (raw - offset) * factor
+    data = np.where(np.isfinite(data), data, np.nan)  # an infinite sample is no measurement
     units = [unit.strip() for unit in _strings(params, "ANALOG", "UNITS")[:n]]
     if len(units) < n:
         warnings.append(f"ANALOG:UNITS has {len(units)} entries for {n} channels")
         units += [""] * (n - len(units))
+    _warn_unprintable("analog labels or units", [*unique[1:], *units], warnings)
     analog_rate = rate_hz * layout.ratio
     declared = _scalar(params, "ANALOG", "RATE")
     if n and declared and abs(declared - analog_rate) > 1e-3 * analog_rate:
@@ -736,10 +830,29 @@ def _per_plate(params: Params, name: str, shape: tuple[int, ...], used: int) -> 
     return values.reshape((*shape, used), order="F")
 
 
+def _plate_count(params: Params, n_channels: int, warnings: list[str]) -> int:
+    """FORCE_PLATFORM:USED when it is a count the analog channels can serve (6 or more each:
+    plates sharing channels would multiply the memory per analog sample), else 0."""
+    declared = _scalar(params, "FORCE_PLATFORM", "USED")
+    if declared in (None, 0):
+        return 0
+    used = _whole(declared)
+    if used is None or used < 0:
+        warnings.append(f"FORCE_PLATFORM:USED ({_shown(declared)}) is not a count; no plates")
+        return 0
+    if 6 * used > n_channels:
+        warnings.append(
+            f"FORCE_PLATFORM:USED ({used}) plates need at least {6 * used} analog channels, the "
+            f"file has {n_channels}; no plates"
+        )
+        return 0
+    return used
+
+
 def _plate_setups(
     params: Params, n_channels: int, metres: float, warnings: list[str]
 ) -> list[_PlateSetup]:
-    used = int(_scalar(params, "FORCE_PLATFORM", "USED") or 0)
+    used = _plate_count(params, n_channels, warnings)
     if used == 0:
         return []
     types = _numbers(params, "FORCE_PLATFORM", "TYPE")
@@ -749,17 +862,22 @@ def _plate_setups(
     if types.size < used or channel.size % used or corners is None or origin is None:
         warnings.append("FORCE_PLATFORM: TYPE, CHANNEL, CORNERS or ORIGIN malformed; no plates")
         return []
-    channel = channel.reshape(-1, used, order="F").astype(int) - 1
+    channel = channel.reshape(-1, used, order="F")
     calibration = _numbers(params, "FORCE_PLATFORM", "CAL_MATRIX")
     setups = []
     for i in range(used):
-        number, plate_type, channels = i + 1, int(types[i]), tuple(channel[:, i].tolist())
+        number, plate_type = i + 1, _whole(float(types[i]))
         if plate_type not in (2, 3, 4):
-            warnings.append(f"force plate {number}: type {plate_type} not supported; skipped")
+            warnings.append(f"force plate {number}: type {types[i]:g} not supported; skipped")
             continue
         needed = 8 if plate_type == 3 else 6
-        if len(channels) < needed or not all(0 <= c < n_channels for c in channels[:needed]):
-            warnings.append(f"force plate {number}: analog channels {channels} invalid; skipped")
+        stored = tuple(_whole(float(c)) or 0 for c in channel[:needed, i])  # 1-based; 0: invalid
+        if len(stored) < needed or not all(1 <= c <= n_channels for c in stored):
+            shown = ", ".join(f"{c:g}" for c in channel[:, i])
+            warnings.append(f"force plate {number}: analog channels ({shown}) invalid; skipped")
+            continue
+        if not (np.isfinite(corners[:, :, i]).all() and np.isfinite(origin[:, i]).all()):
+            warnings.append(f"force plate {number}: CORNERS or ORIGIN not finite; skipped")
             continue
         matrix = None
         if plate_type == 4:
@@ -767,11 +885,15 @@ def _plate_setups(
                 matrix = calibration[36 * i : 36 * (i + 1)].reshape(6, 6, order="F")
             else:
                 warnings.append(f"force plate {number}: type 4 without CAL_MATRIX; read as type 2")
+            if matrix is not None and not np.isfinite(matrix).all():
+                warnings.append(f"force plate {number}: CAL_MATRIX not finite; skipped")
+                continue
+        channels = tuple(c - 1 for c in stored)
         setups.append(
             _PlateSetup(
                 number=number,
                 plate_type=plate_type,
-                channels=channels[:needed],
+                channels=channels,
                 corners=corners[:, :, i].T * metres,
                 origin=origin[:, i] * metres,
                 calibration=matrix,
@@ -810,7 +932,8 @@ def _plate_axes(corners: np.ndarray) -> np.ndarray | None:
     """Rotation whose columns are the plate's x, y, z axes in the lab, or None if degenerate."""
     x = corners[0] - corners[1]
     z = np.cross(x, corners[0] - corners[3])
-    if np.linalg.norm(x) < 1e-9 or np.linalg.norm(z) < 1e-9 * np.linalg.norm(x) ** 2:
+    norm_x, norm_z = np.linalg.norm(x), np.linalg.norm(z)
+    if not np.isfinite([norm_x, norm_z]).all() or norm_x < 1e-9 or norm_z < 1e-9 * norm_x**2:
         return None
     x = x / np.linalg.norm(x)
     z = z / np.linalg.norm(z)
@@ -892,8 +1015,12 @@ def _force_plate(
 
 
 def _events(params: Params, warnings: list[str]) -> tuple[Event, ...]:
-    used = int(_scalar(params, "EVENT", "USED") or 0)
-    if used == 0:
+    declared = _scalar(params, "EVENT", "USED")
+    if declared in (None, 0):
+        return ()
+    used = _whole(declared)
+    if used is None or used < 0:
+        warnings.append(f"EVENT:USED ({_shown(declared)}) is not a count; events skipped")
         return ()
     # (minutes, seconds) pairs, stored (2, n) or flattened; one writer stores plain seconds.
     times = _numbers(params, "EVENT", "TIMES")
@@ -908,7 +1035,16 @@ def _events(params: Params, warnings: list[str]) -> tuple[Event, ...]:
     labels = [*_strings(params, "EVENT", "LABELS"), *[""] * used]
     contexts = [*_strings(params, "EVENT", "CONTEXTS"), *[""] * used]
     events = [Event(labels[i].strip(), contexts[i].strip(), float(seconds[i])) for i in range(used)]
-    return tuple(sorted(events, key=lambda event: event.time_s))
+    timeless = [event for event in events if not math.isfinite(event.time_s)]
+    if timeless:
+        warnings.append(
+            f"{len(timeless)} events without a finite time skipped: "
+            + _listed(f"{e.context} {e.label}".strip() for e in timeless)
+        )
+    _warn_unprintable("event labels or contexts",
+                      [text for e in events for text in (e.label, e.context)], warnings)
+    timed = [event for event in events if math.isfinite(event.time_s)]
+    return tuple(sorted(timed, key=lambda event: event.time_s))
 
 
 # --------------------------------------------------------------------------- reading

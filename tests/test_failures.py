@@ -23,6 +23,7 @@ import pytest
 import yaml
 from conftest import snakemake
 
+from motiondb import index
 from motiondb.c3d import read_c3d
 from motiondb.c3d_writer import write_c3d
 from motiondb.paths import PROJECT_ROOT
@@ -359,6 +360,8 @@ def test_builds_elsewhere_are_byte_identical(lab, lab_again, tmp_path: Path) -> 
     assert sorted(first) == sorted(second)
     differ = [name for name in first if first[name] != second[name]]
     assert differ == []
+    indexes = [r / "index" / "motiondb.duckdb" for r in (results, results_again)]
+    assert index.contents(indexes[0]) == index.contents(indexes[1])  # their bytes differ
     sums = []
     for source, data in ((raw, results), (raw_again, results_again)):
         out = tmp_path / data.name

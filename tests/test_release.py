@@ -499,8 +499,8 @@ def test_anonymised_videos_replace_public_raw_videos(tmp_path: Path) -> None:
             (results / "motions" / motion / "motion.xml").write_text("<MMM/>")
     (results / "tables").mkdir()
     _write_rows(results, "files", rows)
-    _write_rows(results, "motions", [{"motion_id": m, "status": "failed" if m == "m3" else "ok"}
-                                     for m in listed])
+    _write_rows(results, "motions", [{"motion_id": m, "status": "failed" if m == "m3" else "ok",
+                                      "data_visibility": "public"} for m in listed])
     videos = results / "motions" / "m1" / "video"
     videos.mkdir()
     for name in ("m1_cam1.mp4", "m1_cam2.mp4", "cams_side.mp4"):  # top.mp4 failed: none

@@ -4,72 +4,37 @@ reach an output, and the run says what failed (issue 14)."""
 from __future__ import annotations
 
 import csv
-import fcntl
 import json
 import logging
 import os
 import shutil
 import signal
 import subprocess
-import sys
 import tarfile
 import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import numpy as np
 import pyarrow.parquet as pq
 import pytest
-import yaml
 from conftest import snakemake
+from lab import (
+    FAILED,
+    checkout,
+    held,
+    hostile_lab,
+    published,
+    wait_for,
+    workflow_command,
+)
 
 from motiondb import index
-from motiondb.c3d import read_c3d
-from motiondb.c3d_writer import write_c3d
-from motiondb.paths import PROJECT_ROOT
 from motiondb.privacy import PrivacyError, check_tables, load_gate
 from motiondb.release import build_release
-from motiondb.sample import SUBJECTS, write_scale_sample
+from motiondb.sample import SUBJECTS
 from motiondb.site import build_site
 from motiondb.stage import StageTimeout, guarded, public_message, time_limit
 from motiondb.workflow import coerce_config
-
-FAILED = {"walk_00001": "ingest", "walk_00002": "ingest", "walk_00003": "reconstruct",
-          "walk_00004": "ingest"}
-
-
-def _edit(motion: Path, change) -> None:
-    path = motion / "motion.yaml"
-    doc = yaml.safe_load(path.read_text())
-    change(doc)
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-
-
-def hostile_lab(raw: Path) -> None:
-    """Six short walks: one fine, a truncated C3D, an unknown subject, a C3D without a single
-    usable marker, a comment that names the subject, and a capture marked internal (only the
-    first has a video)."""
-    write_scale_sample(raw, 6, seconds=0.5)
-    motions = raw / "motions"
-    for motion in sorted(motions.iterdir())[1:]:
-        for video in motion.glob("*.mp4"):
-            video.unlink()
-        _edit(motion, lambda d: d.update(files=[f for f in d["files"] if f["kind"] != "video"]))
-    c3d = motions / "walk_00001" / "walk_00001.c3d"
-    c3d.write_bytes(c3d.read_bytes()[:1500])
-    _edit(motions / "walk_00002", lambda d: d["subjects"][0].update(id="s0x"))
-    blank = motions / "walk_00003" / "walk_00003.c3d"
-    recording = read_c3d(blank)
-    write_c3d(blank, rate_hz=recording.rate_hz, labels=list(recording.labels),
-              points_m=np.full_like(recording.markers, np.nan))
-
-    def name_the_subject(doc: dict) -> None:
-        private = SUBJECTS[doc["subjects"][0]["id"]]["private"]
-        doc["comment"] = f"Walk of {private['name'].upper()}."
-
-    _edit(motions / "walk_00004", name_the_subject)
-    _edit(motions / "walk_00005", lambda d: [f.update(visibility="internal")
-                                            for f in d["files"] if f["kind"] == "c3d"])
 
 
 @pytest.fixture(scope="module")
@@ -249,41 +214,6 @@ def test_a_stage_that_fails_in_any_way_is_recorded() -> None:
         "raw/motions/m1/a.c3d: bad")
 
 
-def _checkout(dest: Path) -> Path:
-    """A second checkout of the workflow (its own working folder and Snakemake state)."""
-    for part in ("Snakefile", "environment.yml", "rules", "scripts", "config", "profiles",
-                 "taxonomy", "site/templates", "site/static", "site/node_modules/three/build"):
-        source = PROJECT_ROOT / part
-        copy = shutil.copytree if source.is_dir() else shutil.copyfile
-        (dest / part).parent.mkdir(parents=True, exist_ok=True)
-        copy(source, dest / part)
-    return dest
-
-
-def _workflow(raw: Path, results: Path) -> list[str]:
-    return [str(Path(sys.executable).parent / "snakemake"), "--config", f"raw={raw}",
-            f"results={results}", 'ik={"calibrate": true}']
-
-
-def _held(path: Path) -> bool:
-    """Whether another process holds an exclusive flock on ``path``."""
-    if not path.exists():
-        return False
-    with open(path) as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return True
-    return False
-
-
-def _wait_for(condition, seconds: float = 300.0) -> None:
-    deadline = time.monotonic() + seconds
-    while not condition():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.05)
-
-
 @pytest.fixture(scope="module")
 def lab_again(tmp_path_factory: pytest.TempPathFactory):
     """The same hostile dataset, generated and run again from another checkout, in other
@@ -296,27 +226,27 @@ def lab_again(tmp_path_factory: pytest.TempPathFactory):
     hostile_lab(raw)
     results = base / "results"
     results.mkdir()
-    checkout, other = _checkout(base / "checkout"), _checkout(base / "other-checkout")
+    first, other = checkout(base / "checkout"), checkout(base / "other-checkout")
     env = {**os.environ, "TZ": "Pacific/Kiritimati", "LC_ALL": "POSIX", "LANG": "POSIX"}
-    command = _workflow(raw, results)
+    command = workflow_command(raw, results)
     faults = {}
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(results)],
                              capture_output=True).returncode == 0
     try:
         if mounted:
-            faults["disk full"] = subprocess.run(command, cwd=checkout, env=env, text=True,
+            faults["disk full"] = subprocess.run(command, cwd=first, env=env, text=True,
                                                  capture_output=True)
             subprocess.run(["mount", "-o", "remount,size=512m", str(results)], check=True)
-        killed = subprocess.Popen(command, cwd=checkout, env=env, start_new_session=True,
+        killed = subprocess.Popen(command, cwd=first, env=env, start_new_session=True,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        _wait_for(lambda: _held(results / ".motiondb.lock") or killed.poll() is not None)
+        wait_for(lambda: held(results / ".motiondb.lock") or killed.poll() is not None)
         time.sleep(2.0)  # jobs are running
         os.killpg(killed.pid, signal.SIGKILL)
         killed.wait()
-        faults["stale locks"] = sorted((checkout / ".snakemake" / "locks").glob("*.lock"))
-        resumed = subprocess.Popen(command, cwd=checkout, env=env, text=True,
+        faults["stale locks"] = sorted((first / ".snakemake" / "locks").glob("*.lock"))
+        resumed = subprocess.Popen(command, cwd=first, env=env, text=True,
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        _wait_for(lambda: _held(results / ".motiondb.lock") or resumed.poll() is not None)
+        wait_for(lambda: held(results / ".motiondb.lock") or resumed.poll() is not None)
         faults["second checkout"] = subprocess.run(command, cwd=other, env=env, text=True,
                                                    capture_output=True)
         out, err = resumed.communicate()
@@ -347,16 +277,10 @@ def test_faults_leave_no_partial_output(lab_again) -> None:
             json.loads(path.read_text())
 
 
-def _published(results: Path) -> dict[str, bytes]:
-    files = [*(results / "tables").glob("*.parquet"), *(results / "site").rglob("*"),
-             *(results / "motions").glob("*/motion.xml"), *(results / "reports").glob("*")]
-    return {p.relative_to(results).as_posix(): p.read_bytes() for p in files if p.is_file()}
-
-
 def test_builds_elsewhere_are_byte_identical(lab, lab_again, tmp_path: Path) -> None:
     """Other folders, time zone and locale, interrupted by faults: the same bytes."""
     (raw, results, _), (raw_again, results_again, _) = lab, lab_again
-    first, second = _published(results), _published(results_again)
+    first, second = published(results), published(results_again)
     assert sorted(first) == sorted(second)
     differ = [name for name in first if first[name] != second[name]]
     assert differ == []

@@ -54,7 +54,7 @@ import hashlib
 import os
 import re
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import duckdb
@@ -106,13 +106,19 @@ HAS = FACETS["has"].choices
 """The ``has:`` facet's values, each a ``has_<value>`` column of motions and of search_pages."""
 
 
-def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -> None:
+def build_index(
+    tables: Mapping[str, str | Path],
+    tree: Tree,
+    out: str | Path,
+    check: Callable[[Path], None] = lambda _: None,
+) -> None:
     """Build the index file ``out`` from Parquet tables (name -> file) and the tree.
 
     Built in a temporary file beside ``out`` and renamed into place, so ``out`` is either the
     previous index or the complete new one; temporary files of earlier builds that were killed
-    are removed first (:func:`remove_leftovers`). InputError names a missing table, an
-    unreadable Parquet file or a motion tag that is not a node of the tree.
+    are removed first (:func:`remove_leftovers`). ``check`` sees the complete temporary file
+    before the rename and stops it by raising (the privacy gate). InputError names a missing
+    table, an unreadable Parquet file or a motion tag that is not a node of the tree.
     """
     out = Path(out)
     missing = [name for name in SEARCH_INPUTS if name not in tables]
@@ -139,6 +145,7 @@ def build_index(tables: Mapping[str, str | Path], tree: Tree, out: str | Path) -
             con.execute("CHECKPOINT")
         finally:
             con.close()
+        check(tmp)
         os.replace(tmp, out)
     finally:
         _remove(tmp)

@@ -29,11 +29,12 @@ from lab import (
 )
 
 from motiondb import index
-from motiondb.privacy import PrivacyError, check_tables, load_gate
+from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release import build_release
 from motiondb.sample import SUBJECTS
 from motiondb.site import build_site
 from motiondb.stage import StageTimeout, guarded, public_message, time_limit
+from motiondb.taxonomy import load_tree
 from motiondb.workflow import coerce_config
 
 
@@ -170,6 +171,12 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
     assert str(finding) == ("tables/motions.parquet: column comment, row 0 "
                             "(motion_id=walk_00000): contains subject s02's private.name; "
                             "not publishable")
+    target = copy / "index" / "motiondb.duckdb"
+    before = index.contents(target)
+    with pytest.raises(PrivacyError, match=r"index/motiondb\.duckdb: motions: column comment"):
+        index.build_index(tables, load_tree(), target, check=lambda built: require_clean(
+            gate.check_duckdb("index/motiondb.duckdb", built)))
+    assert index.contents(target) == before  # the old index stays in place
     with pytest.raises(PrivacyError, match=r"site/data/index\.js: contains subject s02's"):
         build_site(copy, raw, copy / "site", gate=gate, player=False, tag_queries=False)
     with pytest.raises(PrivacyError) as caught:

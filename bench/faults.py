@@ -1,7 +1,7 @@
 """Fault-injection benchmark: the workflow and the release killed with SIGKILL at random points,
 then rerun; the outputs must equal an uninterrupted run's.
 
-On the hostile lab of the test suite (``tests/lab.py``: six short walks, four of which fail in
+On the hostile lab of the test suite (``tests/lab.py``: five short walks, three of which fail in
 ingestion or reconstruction, one with internal capture data), from a checkout of its own:
 
 1. a reference run (its duration sets the range of the kill times) and its release;

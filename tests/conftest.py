@@ -41,10 +41,7 @@ def workflow_results(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def sample_dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The bundled sample raw dataset (with its ground truth), generated once per session."""
-    from motiondb.sample import write_sample
-
-    root = tmp_path_factory.mktemp("sample")
-    write_sample(root)
-    return root
+def sample_dataset(workflow_results: Path) -> Path:
+    """The bundled sample raw dataset (with its ground truth): the one the session's workflow
+    generated (read it, never write into it)."""
+    return workflow_results / "sample"

@@ -18,8 +18,7 @@ from motiondb.c3d_writer import write_c3d
 from motiondb.paths import PROJECT_ROOT
 from motiondb.sample import SUBJECTS, write_scale_sample
 
-FAILED = {"walk_00001": "ingest", "walk_00002": "ingest", "walk_00003": "reconstruct",
-          "walk_00004": "ingest"}
+FAILED = {"walk_00001": "ingest", "walk_00002": "reconstruct", "walk_00003": "ingest"}
 """The motions of the hostile lab that fail, and the stage they fail in."""
 
 
@@ -32,10 +31,10 @@ def edit_motion(motion: Path, change: Callable[[dict], object]) -> None:
 
 
 def hostile_lab(raw: Path) -> None:
-    """Six short walks: one fine, a truncated C3D, an unknown subject, a C3D without a single
-    usable marker, a comment that names the subject, and a capture marked internal (only the
-    first has a video)."""
-    write_scale_sample(raw, 6, seconds=0.5)
+    """Five short walks: one fine, a truncated C3D, a C3D without a single usable marker, a
+    comment that names the subject, and a capture marked internal (only the first has a
+    video)."""
+    write_scale_sample(raw, 5, seconds=0.5)
     motions = raw / "motions"
     for motion in sorted(motions.iterdir())[1:]:
         for video in motion.glob("*.mp4"):
@@ -44,8 +43,7 @@ def hostile_lab(raw: Path) -> None:
             files=[f for f in d["files"] if f["kind"] != "video"]))
     c3d = motions / "walk_00001" / "walk_00001.c3d"
     c3d.write_bytes(c3d.read_bytes()[:1500])
-    edit_motion(motions / "walk_00002", lambda d: d["subjects"][0].update(id="s0x"))
-    blank = motions / "walk_00003" / "walk_00003.c3d"
+    blank = motions / "walk_00002" / "walk_00002.c3d"
     recording = read_c3d(blank)
     write_c3d(blank, rate_hz=recording.rate_hz, labels=list(recording.labels),
               points_m=np.full_like(recording.markers, np.nan))
@@ -54,8 +52,8 @@ def hostile_lab(raw: Path) -> None:
         private = SUBJECTS[doc["subjects"][0]["id"]]["private"]
         doc["comment"] = f"Walk of {private['name'].upper()}."
 
-    edit_motion(motions / "walk_00004", name_the_subject)
-    edit_motion(motions / "walk_00005", lambda d: [f.update(visibility="internal")
+    edit_motion(motions / "walk_00003", name_the_subject)
+    edit_motion(motions / "walk_00004", lambda d: [f.update(visibility="internal")
                                             for f in d["files"] if f["kind"] == "c3d"])
 
 

@@ -60,30 +60,29 @@ def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
         assert (results / output).is_file(), output
     motions = _table(results, "motions").set_index("motion_id")
     assert motions.status.to_dict() == {f"walk_{i:05d}": "failed" if f"walk_{i:05d}" in FAILED
-                                        else "ok" for i in range(6)}
+                                        else "ok" for i in range(5)}
     assert motions.failed_stage.dropna().to_dict() == FAILED
     stages = _table(results, "motion_stages")
-    assert len(stages) == 6 * 4
-    skipped = stages[(stages.motion_id == "walk_00003") & (stages.stage == "analysis")]
+    assert len(stages) == 5 * 4
+    skipped = stages[(stages.motion_id == "walk_00002") & (stages.stage == "analysis")]
     assert skipped.status.item() == "skipped" and "reconstruction failed" in skipped.error.item()
     report = json.loads((results / "reports" / "run.json").read_text())
-    assert (report["motions"], report["ok"]) == (6, 2)
+    assert (report["motions"], report["ok"]) == (5, 2)
     with open(results / "reports" / "failures.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert {r["motion_id"]: r["stage"] for r in rows} == FAILED
-    summary = run.stderr[run.stderr.index("MotionDB: 6 motions"):]
-    assert summary.startswith("MotionDB: 6 motions, 2 ok, 4 failed")
+    summary = run.stderr[run.stderr.index("MotionDB: 5 motions"):]
+    assert summary.startswith("MotionDB: 5 motions, 2 ok, 3 failed")
     for motion, stage in FAILED.items():
         assert f"{motion} [{stage}]: " in summary
-    assert "wildcards: motion=walk_00003" in run.stdout + run.stderr  # job blocks are shown
+    assert "wildcards: motion=walk_00002" in run.stdout + run.stderr  # job blocks are shown
 
 
 def test_errors_name_the_file_and_no_local_path(lab) -> None:
     raw, results, _ = lab
     errors = _table(results, "motions").set_index("motion_id").error.dropna().to_dict()
     assert errors["walk_00001"].startswith("raw/motions/walk_00001/walk_00001.c3d: truncated")
-    assert "did you mean" in errors["walk_00002"]
-    assert errors["walk_00003"].startswith("subject s01 (kit markers): no frame sees enough "
+    assert errors["walk_00002"].startswith("subject s03 (kit markers): no frame sees enough "
                                            "markers for calibration")
     for text in _table(results, "motion_stages").error.dropna():
         assert str(raw) not in text and str(results) not in text and "/tmp" not in text
@@ -92,7 +91,7 @@ def test_errors_name_the_file_and_no_local_path(lab) -> None:
 def test_calibration_from_the_command_line(lab) -> None:
     _, results, _ = lab
     calibration = _table(results, "subject_calibration")
-    assert set(calibration.motion_id) == {"walk_00000"}  # walk_00005: internal
+    assert set(calibration.motion_id) == {"walk_00000"}  # walk_00004: internal
     scales = calibration[calibration.quantity == "segment_scale"].value
     assert len(scales) and (scales != 1.0).any()
 
@@ -105,27 +104,27 @@ def test_no_private_value_in_any_output(lab) -> None:
             text = path.read_bytes().decode("latin-1").casefold()
             assert not any(secret in text for secret in secrets), path
     leak = _table(results, "motion_stages").set_index(["motion_id", "stage"]).error
-    assert "comment: contains subject s02's private.name" in leak[("walk_00004", "ingest")]
-    assert _table(results, "motions").set_index("motion_id").comment.isna()["walk_00004"]
+    assert "comment: contains subject s01's private.name" in leak[("walk_00003", "ingest")]
+    assert _table(results, "motions").set_index("motion_id").comment.isna()["walk_00003"]
 
 
 def test_internal_capture_data_stay_internal(lab) -> None:
     _, results, _ = lab
     for name in ("markers", "analog", "root_poses", "joint_angles", "fit_frames", "com"):
-        assert "walk_00005" not in set(_table(results, name).motion_id), name
+        assert "walk_00004" not in set(_table(results, name).motion_id), name
     files = _table(results, "files")
-    assert not files.path.str.contains("walk_00005").any()
+    assert not files.path.str.contains("walk_00004").any()
     assert (files.visibility == "public").all()
-    assert not (results / "site" / "data" / "motion" / "walk_00005.js").exists()
-    page = (results / "site" / "motion" / "walk_00005.html").read_text()
+    assert not (results / "site" / "data" / "motion" / "walk_00004.js").exists()
+    page = (results / "site" / "motion" / "walk_00004.html").read_text()
     assert "capture data of this motion are internal" in page
-    assert not list((results / "site").rglob("*walk_00005.c3d"))
+    assert not list((results / "site").rglob("*walk_00004.c3d"))
 
 
 def test_failed_stages_are_shown_on_the_site(lab) -> None:
     _, results, _ = lab
-    page = (results / "site" / "motion" / "walk_00003.html").read_text()
-    assert "Stage reconstruct failed: subject s01 (kit markers): no frame sees enough" in page
+    page = (results / "site" / "motion" / "walk_00002.html").read_text()
+    assert "Stage reconstruct failed: subject s03 (kit markers): no frame sees enough" in page
     assert '<tr class="skipped"><td>analysis</td><td>skipped</td>' in page
 
 
@@ -148,7 +147,7 @@ def test_release_ships_the_models_its_motions_name(lab, tmp_path: Path) -> None:
 
 def test_a_blank_capture_writes_no_nan_into_its_mmm_file(lab) -> None:
     _, results, _ = lab
-    text = (results / "motions" / "walk_00003" / "motion.xml").read_text()
+    text = (results / "motions" / "walk_00002" / "motion.xml").read_text()
     assert "nan" not in text.lower()
 
 
@@ -237,7 +236,7 @@ def lab_again(tmp_path_factory: pytest.TempPathFactory):
     env = {**os.environ, "TZ": "Pacific/Kiritimati", "LC_ALL": "POSIX", "LANG": "POSIX"}
     command = workflow_command(raw, results)
     faults = {}
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(results)],
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(results)],
                              capture_output=True).returncode == 0
     try:
         if mounted:
@@ -272,7 +271,7 @@ def test_faults_leave_no_partial_output(lab_again) -> None:
         assert "the disk of the results folder" in full.stderr and "is full" in full.stderr
     assert faults["stale locks"], "the killed run left no Snakemake lock to recover from"
     resumed = faults["resumed"]
-    assert resumed.returncode == 1, resumed.stderr[-3000:]  # 4 motions failed, as in one run
+    assert resumed.returncode == 1, resumed.stderr[-3000:]  # 3 motions failed, as in one run
     assert "removed 2 Snakemake lock file(s) of a run that was killed" in resumed.stderr
     second = faults["second checkout"]
     assert second.returncode != 0

@@ -5,5 +5,7 @@ its results and writes them under ``results/bench/`` (not committed). Nothing he
 numpy at package import time, so ``bench.__main__`` can fix the BLAS thread count first.
 """
 
-BENCHMARKS = ("ik", "site", "query", "analysis", "release", "video", "fuzz_c3d", "faults")
+BENCHMARKS = (
+    "ik", "site", "query", "analysis", "release", "video", "fuzz_c3d", "fuzz_metadata", "faults"
+)
 """Benchmark modules of this package, run in this order by ``python -m bench``."""

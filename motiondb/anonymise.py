@@ -25,8 +25,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 
+from motiondb.dataset import read_yaml
 from motiondb.errors import InputError, MotionDBError
 
 Box = tuple[int, int, int, int]  # x, y, width, height in pixels
@@ -407,10 +407,7 @@ def load_overrides(path: str | Path, n_frames: int, frame_size: tuple[int, int])
     path = Path(path)
     if not path.exists():
         return Overrides()
-    try:
-        content = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise InputError(path, f"not a readable YAML file ({exc})") from exc
+    content = read_yaml(path)  # the raw dataset's limits: size, nesting, no FIFO, UTF-8
     content = {} if content is None else content
     if not isinstance(content, dict):
         raise InputError(path, "expected a mapping with the keys add and/or remove")

@@ -15,7 +15,16 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb import tables
-from motiondb.dataset import DatasetInfo, ObjectModel, Subject, load_object, load_subject
+from motiondb.dataset import (
+    OBJECTS_DIR,
+    SUBJECTS_DIR,
+    DatasetInfo,
+    ObjectModel,
+    Subject,
+    definition_files,
+    load_object,
+    load_subject,
+)
 from motiondb.errors import InputError
 from motiondb.io import sha256
 from motiondb.stage import StageStatus, read_status
@@ -185,14 +194,14 @@ def _motion_rows(
             c3d_path = relative
         if f["visibility"] != "public":
             continue
-        source = raw_root / "motions" / motion_id / f["path"]
+        facts = summary["checksums"][f["path"]]  # read by ingestion, where its links lead
         files.append(
             {
                 "motion_id": motion_id,
                 "path": relative,
                 "kind": f["kind"],
-                "bytes": source.stat().st_size,
-                "sha256": sha256(source),
+                "bytes": facts["bytes"],
+                "sha256": facts["sha256"],
                 "visibility": f["visibility"],
                 "originated_from": None,
             }
@@ -246,8 +255,9 @@ def build_tables(
     back is that motion's failure; the others are unaffected.
     """
     raw_root, results_root = Path(raw_root), Path(results_root)
-    subject_ids = sorted(p.stem for p in (raw_root / "subjects").glob("*.yaml"))
-    object_ids = sorted({p.stem for p in (raw_root / "objects").glob("*.yaml")})
+    definitions = definition_files(raw_root)  # as the loader lists them
+    subject_ids = sorted(p.stem for p in definitions if p.parent.name == SUBJECTS_DIR)
+    object_ids = sorted(p.stem for p in definitions if p.parent.name == OBJECTS_DIR)
     subjects, objects, failures = [], [], []
     for subject_id in subject_ids:
         try:

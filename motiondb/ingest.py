@@ -45,6 +45,7 @@ class MotionIngest:
     analog_units: tuple[str, ...] = ()
     tables: dict[str, pa.Table] = field(default_factory=dict)
     withheld: tuple[dict, ...] = ()
+    checksums: Mapping[str, dict] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready summary (no arrays)."""
@@ -62,6 +63,7 @@ class MotionIngest:
             "spec": self.spec.public_dict() if self.spec else None,
             "rows": {name: t.num_rows for name, t in sorted(self.tables.items())},
             "withheld": list(self.withheld),
+            "checksums": dict(self.checksums),
         }
 
 
@@ -420,21 +422,30 @@ def ingest_motion(
     motion_id: str,
     *,
     resolve_tag: Callable[[str], str] | None,
-    marker_sets: Mapping[str, tuple[str, ...]],
+    marker_sets: Mapping[str, tuple[str, ...] | InputError],
     object_model: Callable[[str], ObjectModel],
     subject: Callable[[str], Subject],
 ) -> MotionIngest:
     """Validate and read one motion of the raw dataset at ``root``.
 
-    ``object_model(object_id)`` gives an object's model (marker names and positions),
-    ``subject(subject_id)`` a subject (its private values must not be in the motion's public
-    metadata or files: such a motion fails, see :func:`privacy_findings`).
+    ``marker_sets`` maps every marker set a motion may name to its labels, or to the error of
+    its file (a dataset's own marker set with problems: a motion that names it fails with
+    them; :mod:`motiondb.markersets`). ``object_model(object_id)`` gives an object's model
+    (marker names and positions), ``subject(subject_id)`` a subject (its private values must
+    not be in the motion's public metadata or files: such a motion fails, see
+    :func:`privacy_findings`).
     """
     try:
         spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
     except InputError as exc:
         return failed_ingest(motion_id, exc)
-    withheld = withheld_files(spec)
+    checksums, withheld = file_facts(spec)
+    broken = [marker_sets[s.marker_set] for s in spec.subjects
+              if isinstance(marker_sets[s.marker_set], InputError)]
+    if broken:
+        return replace(failed_ingest(motion_id, broken[0], spec), withheld=withheld,
+                       checksums=checksums)
+    labels = {name: value for name, value in marker_sets.items() if isinstance(value, tuple)}
     gate = privacy.Gate([v for s in spec.subjects
                          for v in privacy.private_values_of(s.id, subject(s.id).private)])
     leaks = privacy_findings(spec, gate)
@@ -444,11 +455,12 @@ def ingest_motion(
     try:
         recording = c3d.read_c3d(spec.c3d.source)
         owner, entities, warnings = assign_markers(
-            recording, spec, {o.id: object_model(o.id) for o in spec.objects}, marker_sets
+            recording, spec, {o.id: object_model(o.id) for o in spec.objects}, labels
         )
         videos, video_warnings = _videos(spec, recording.duration_s)
     except InputError as exc:
-        return replace(failed_ingest(motion_id, exc, spec), withheld=withheld)
+        return replace(failed_ingest(motion_id, exc, spec), withheld=withheld,
+                       checksums=checksums)
     produced = {
         "markers": markers_table(motion_id, recording, owner),
         "analog": analog_table(motion_id, recording),
@@ -472,19 +484,24 @@ def ingest_motion(
         recording.analog.units,
         produced,
         withheld,
+        checksums,
     )
 
 
-def withheld_files(spec: MotionSpec) -> tuple[dict, ...]:
-    """Path (as the files table writes it) and SHA-256 of the motion's files that must never
-    be published as they are: those not public, static trials, and every recorded video
-    (published only anonymised)."""
+def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:
+    """Bytes and SHA-256 of the motion's public files by path (the files table lists them
+    without opening them again), and path (as the files table writes it) and SHA-256 of the
+    files that must never be published as they are: those not public, static trials, and every
+    recorded video (published only anonymised). Each file is read once, at its real path."""
+    checksums, withheld = {}, []
     files = [*spec.files, *(s.static_trial for s in spec.subjects if s.static_trial)]
-    return tuple(
-        {"path": f"raw/motions/{spec.id}/{f.path}", "sha256": sha256(f.source)}
-        for f in sorted(files, key=lambda f: f.path)
-        if f.visibility != "public" or f.kind == "video"
-    )
+    for file in sorted(files, key=lambda f: f.path):
+        digest = sha256(file.source)
+        if file.visibility == "public":
+            checksums[file.path] = {"bytes": file.source.stat().st_size, "sha256": digest}
+        if file.visibility != "public" or file.kind == "video":
+            withheld.append({"path": f"raw/motions/{spec.id}/{file.path}", "sha256": digest})
+    return checksums, tuple(withheld)
 
 
 def privacy_findings(spec: MotionSpec, gate: privacy.Gate) -> list[privacy.Finding]:

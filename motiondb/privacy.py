@@ -138,10 +138,14 @@ def private_values_of(subject: str, private: Any) -> list[PrivateValue]:
 
 
 def private_values(raw_root: str | Path) -> list[PrivateValue]:
-    """Every subject's private values, read from the subject files as written (also from
-    files that fail validation: their private blocks are still private)."""
+    """Every subject's private values, read from the subject files as written: also from files
+    that fail validation or are not read for their name (``S01.yaml``, ``s01.yml``): their
+    private blocks are still private. Files whose links leave subjects/ are not read."""
     found = []
-    for path in sorted((Path(raw_root) / SUBJECTS_DIR).glob("*.yaml")):
+    folder = Path(raw_root) / SUBJECTS_DIR
+    candidates = sorted(folder.glob("*")) if folder.is_dir() else []
+    for path in (p for p in candidates if p.suffix.lower() in (".yaml", ".yml")
+                 and p.is_file() and p.resolve().is_relative_to(folder.resolve())):
         try:
             doc = read_yaml(path)
         except InputError:

@@ -11,14 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from motiondb import tables
+from motiondb import markersets, tables
 from motiondb.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.dataset import load_object, load_subject
 from motiondb.errors import MotionDBError
 from motiondb.ik import FrameFit, IKOptions, Solver
 from motiondb.kinematics import Kinematics, build
 from motiondb.mmmxml import MMMMotion, SensorStream
-from motiondb.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.model import ROOT_JOINTS, MarkerSet, load_model, scale
 from motiondb.objects import ObjectFit, fit_object
 
 MODEL_FILE = "model/mmm.urdf"
@@ -71,7 +71,7 @@ def fit_subject(
     subject_id: str,
     height_m: float,
     mass_kg: float,
-    marker_set: str,
+    marker_model: MarkerSet,
     markers: np.ndarray,
     rate_hz: float,
     options: IKOptions,
@@ -80,7 +80,6 @@ def fit_subject(
     """Fit one subject's markers (in the marker set's order) on the height-scaled model or,
     with ``calibrate_subject``, on the model calibrated to these markers."""
     body = scale(load_model(), height_m, mass_kg)
-    marker_model = load_marker_sets()[marker_set]
     calibration = None
     if calibrate_subject:
         try:
@@ -88,7 +87,8 @@ def fit_subject(
                 body, marker_model, markers, rate_hz, options=CalibrationOptions(ik=options)
             )
         except MotionDBError as exc:
-            raise MotionDBError(f"subject {subject_id} ({marker_set} markers): {exc}") from exc
+            raise MotionDBError(f"subject {subject_id} ({marker_model.name} markers): "
+                                f"{exc}") from exc
         body, marker_model = calibration.body, calibration.markers
     kin = build(body, marker_model)
     solver = Solver(kin, options)
@@ -231,7 +231,7 @@ def reconstruct(
     motion_id: str,
     summary: Mapping,
     markers: pa.Table,
-    subjects: Mapping[str, tuple[float, float]],
+    subjects: Mapping[str, tuple[float, float, MarkerSet]],
     objects: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
     options: IKOptions,
     calibrate_subject: bool = False,
@@ -240,8 +240,8 @@ def reconstruct(
     """All reconstruction tables of one ingested motion.
 
     ``summary`` is the motion's ingestion summary, ``subjects`` maps subject ids to (height m,
-    mass kg), ``objects`` maps object ids to (marker names, marker positions in the object
-    frame); ``calibrate_subject`` calibrates each subject's model to its markers first;
+    mass kg, marker set), ``objects`` maps object ids to (marker names, marker positions in the
+    object frame); ``calibrate_subject`` calibrates each subject's model to its markers first;
     object pose gaps up to ``object_max_gap_s`` are interpolated.
     """
     empty = {name: tables.empty(name) for name in RECONSTRUCTION_TABLES}
@@ -252,14 +252,13 @@ def reconstruct(
     subject_fits = []
     parts: dict[str, list[pa.Table]] = {name: [] for name in RECONSTRUCTION_TABLES}
     for subject in spec["subjects"]:
-        height, mass = subjects[subject["id"]]
-        marker_set = load_marker_sets()[subject["marker_set"]]
+        height, mass, marker_set = subjects[subject["id"]]
         matrix = marker_matrix(markers, subject["id"], marker_set.labels, n)
         result = fit_subject(
             subject["id"],
             height,
             mass,
-            subject["marker_set"],
+            marker_set,
             matrix,
             rate,
             options,
@@ -364,14 +363,15 @@ def reconstruct_from_raw(
     object_max_gap_s: float = 0.1,
     sensor_frames: pa.Table | None = None,
 ) -> tuple[dict[str, pa.Table], list[MMMMotion], list[SubjectFit]]:
-    """Reconstruct an ingested motion, reading subject sizes and object models from the raw
-    dataset; returns the tables, the MMM motions (with the ``sensor_frames`` streams) and the
-    subject fits."""
+    """Reconstruct an ingested motion, reading subject sizes, marker sets and object models
+    from the raw dataset; returns the tables, the MMM motions (with the ``sensor_frames``
+    streams) and the subject fits."""
     spec = summary.get("spec") or {}
+    sets = markersets.resolve(raw_root, {s["marker_set"] for s in spec.get("subjects", [])})
     subjects = {}
     for s in spec.get("subjects", []):
         subject = load_subject(raw_root, s["id"])
-        subjects[s["id"]] = (subject.height_m, subject.mass_kg)
+        subjects[s["id"]] = (subject.height_m, subject.mass_kg, sets[s["marker_set"]])
     objects = {}
     for o in spec.get("objects", []):
         model = load_object(raw_root, o["id"])

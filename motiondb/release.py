@@ -60,7 +60,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from motiondb import release_docs as docs
-from motiondb.dataset import load_dataset_info
+from motiondb.dataset import load_dataset_info, published_source
 from motiondb.errors import InputError
 from motiondb.io import sha256, write_atomic
 from motiondb.model import load_model, scale
@@ -261,9 +261,7 @@ def _read_table(results: Path, name: str) -> pa.Table:
 
 
 def _public_raw(row: Mapping, raw: Path) -> Member:
-    source = raw / row["path"].removeprefix("raw/")
-    if not source.is_file():
-        raise InputError(source, "listed in the files table but missing")
+    source = published_source(raw, row["path"].removeprefix("raw/"))  # where its links lead
     member = file_member(row["path"], source)
     if (member.bytes, member.sha256) != (row["bytes"], row["sha256"]):
         raise InputError(source, "changed since the files table was built; rerun the workflow")
@@ -322,7 +320,7 @@ def model_members(results: Path, raw: Path) -> list[Member]:
         members.append(bytes_member(path, urdf))
         mesh = f"{Path(path).parent.as_posix()}/{row['mesh']}"
         if mesh not in {m.path for m in members}:
-            members.append(file_member(mesh, raw / "objects" / row["mesh"]))
+            members.append(file_member(mesh, published_source(raw, f"objects/{row['mesh']}")))
     return members
 
 

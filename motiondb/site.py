@@ -23,7 +23,7 @@ from typing import TypeVar
 import jinja2
 import numpy as np
 
-from motiondb.dataset import load_dataset_info
+from motiondb.dataset import load_dataset_info, published_source
 from motiondb.errors import InputError, MotionDBError
 from motiondb.io import write_atomic
 from motiondb.paths import PROJECT_ROOT
@@ -398,9 +398,10 @@ def build_site(
         motion_dir = results_root / "motions" / motion_id
         try:
             for file in record["files"]:
-                source = (raw_root / file["path"].removeprefix("raw/")
-                          if file["path"].startswith("raw/")
-                          else results_root / file["path"].removeprefix("derived/"))
+                if file["path"].startswith("raw/"):  # where its links lead, inside the raw folder
+                    source = published_source(raw_root, file["path"].removeprefix("raw/"))
+                else:
+                    source = results_root / file["path"].removeprefix("derived/")
                 if source.is_file():
                     writer.copy(f"files/{file['path']}", source)
             videos = [v for v in _videos(record) if v["src"] in writer.produced]

@@ -29,6 +29,7 @@ import numpy as np
 from PIL import Image
 
 from motiondb import anonymise, video
+from motiondb.dataset import published_source
 from motiondb.errors import InputError
 from motiondb.io import sha256
 from motiondb.stage import StageStatus
@@ -176,18 +177,22 @@ def process_video(
     detector: anonymise.FaceDetector,
     settings: WebSettings,
     max_frames: int | None = None,
+    override_file: Path | None = None,
 ) -> WebVideo:
     """Anonymise and transcode one video into out_dir (see the module docstring).
 
     Two decoding passes: face detection and following (:func:`anonymise.find_faces`), then
     blurring and encoding. max_frames limits both passes to the first frames (tests, benchmarks).
+    ``override_file`` is the manual override file (default: ``<stem>.blur.yaml`` beside
+    ``source``).
     """
     info = video.probe(source)
     frame_size = (info.width, info.height)
     if (info.rotation_deg or 0) % 180:
         frame_size = (info.height, info.width)
     n_frames = info.n_frames if max_frames is None else min(max_frames, info.n_frames)
-    overrides = anonymise.load_overrides(anonymise.override_path(source), n_frames, frame_size)
+    overrides = anonymise.load_overrides(override_file or anonymise.override_path(source),
+                                         n_frames, frame_size)
     frames = itertools.islice(frames_rgb(source, info.rotation_deg), n_frames)
     faces = anonymise.find_faces(frames, detector)
     detections, tracked = faces.detections, faces.boxes
@@ -286,7 +291,8 @@ def motion_videos(
     rows = []
     for file, name in zip(files, names, strict=True):
         row = _row(motion_id, file)
-        source = Path(raw_root) / "motions" / motion_id / file["path"]
+        listed = f"motions/{motion_id}/{file['path']}"
+        source = Path(raw_root) / listed
         if summary["status"] != "ok":
             row["error"] = f"motion not ingested: {summary.get('error')}"
         elif names.count(name) > 1:
@@ -294,9 +300,13 @@ def motion_videos(
         elif isinstance(detector, anonymise.DetectorUnavailable):
             row["status"], row["error"] = "skipped", str(detector)
         else:
-            try:
-                made = process_video(source, out_dir, name, file["visibility"] == "public",
-                                     detector, settings)
+            try:  # the file the listed path leads to; its override file beside the listed path
+                override = anonymise.override_path(source)
+                if override.exists():
+                    override = published_source(raw_root, override.relative_to(raw_root))
+                made = process_video(published_source(raw_root, listed), out_dir, name,
+                                     file["visibility"] == "public", detector, settings,
+                                     override_file=override)
             except (InputError, av.FFmpegError) as exc:
                 row["error"] = str(exc)
             else:

@@ -1,11 +1,12 @@
 # Helpers shared by the rules: paths derived from the configuration and the motion list.
 import os
-
 import sys
+from functools import cache
 
-import yaml
-
+from motiondb import dataset as raw_dataset
+from motiondb.markersets import known_ids, problems as marker_set_problems
 from motiondb.stage import STAGES
+from motiondb.taxonomy import load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
 
 
@@ -28,44 +29,46 @@ def raw(*parts):
 
 
 def motion_ids():
-    """Ids of the motions of the raw dataset (after the sample exists, for the sample)."""
+    """Ids of the motions of the raw dataset (after the sample exists, for the sample). Folders
+    that cannot be motions are not planned: they are reported with the dataset's problems."""
     if SAMPLE:
         checkpoints.sample_dataset.get()
-    return sorted(glob_wildcards(raw("motions", "{motion}", "motion.yaml")).motion)
+    return list(_motion_folders().ids)
 
 
+@cache
+def _motion_folders():
+    """The raw dataset's motion folders, listed once; its problems are printed once (a short
+    list; not fatal: the motions concerned fail alone)."""
+    problems = raw_dataset.validate_dataset(
+        RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW)
+    ) + [str(e) for e in marker_set_problems(RAW)]
+    if problems:
+        print(raw_dataset.problems_report(RAW, problems), file=sys.stderr)
+    return raw_dataset.motion_folders(RAW)
+
+
+@cache
 def _motion_spec(motion):
-    """A motion's metadata as written, or None when unreadable (ingestion reports why)."""
-    try:
-        with open(raw("motions", motion, "motion.yaml")) as handle:
-            spec = yaml.safe_load(handle)
-    except (OSError, yaml.YAMLError):
-        return None
-    return spec if isinstance(spec, dict) else None
+    """The raw files one motion reads (motiondb.dataset.PlannedInputs), as far as its
+    motion.yaml can be read: a motion with problems still gets the inputs it names, so that
+    fixing them reruns it (ingestion reports the problems)."""
+    return raw_dataset.planned_inputs(RAW, motion)
 
 
 def _entity_files(spec):
-    try:
-        subjects = [raw("subjects", f"{s['id']}.yaml") for s in spec.get("subjects", [])]
-        objects = [raw("objects", f"{o['id']}.yaml") for o in spec.get("objects", [])]
-    except (KeyError, TypeError):
-        return []
-    return [f for f in subjects + objects if os.path.exists(f)]
+    return [str(p) for p in spec.definitions]
 
 
 def motion_inputs(wildcards):
-    """Raw files one motion's ingestion reads: its metadata, its files, the subjects and
-    objects it names (when the metadata is readable)."""
-    inputs = {"spec": raw("motions", wildcards.motion, "motion.yaml"), "dataset": raw("dataset.yaml")}
+    """Raw files one motion's ingestion reads: its metadata, its files and static trials, the
+    subjects and objects it names."""
     spec = _motion_spec(wildcards.motion)
-    if spec is None:
-        return inputs
-    try:
-        files = [raw("motions", wildcards.motion, f["path"]) for f in spec.get("files", [])]
-    except (KeyError, TypeError):
-        files = []
-    inputs["files"] = [f for f in files if os.path.exists(f)] + _entity_files(spec)
-    return inputs
+    return {
+        "spec": raw("motions", wildcards.motion, "motion.yaml"),
+        "dataset": raw("dataset.yaml"),
+        "files": [str(p) for p in spec.files] + _entity_files(spec),
+    }
 
 
 def subject_and_object_files(wildcards):
@@ -76,14 +79,7 @@ def subject_and_object_files(wildcards):
 
 def video_inputs(wildcards):
     """A motion's raw videos and their manual blur override files (those that exist)."""
-    spec = _motion_spec(wildcards.motion) or {}
-    try:
-        paths = [raw("motions", wildcards.motion, f["path"])
-                 for f in spec.get("files", []) if f.get("kind") == "video"]
-    except (KeyError, TypeError, AttributeError):
-        paths = []
-    overrides = [os.path.splitext(p)[0] + ".blur.yaml" for p in paths]
-    return [p for p in paths + overrides if os.path.exists(p)]
+    return [str(p) for p in _motion_spec(wildcards.motion).videos]
 
 
 INGESTED = (
@@ -122,12 +118,7 @@ def motion_tables(wildcards):
 def metadata_files(wildcards):
     """The raw dataset's description, subject and object files (after the sample exists)."""
     motion_ids()
-    found = glob_wildcards(raw("{folder}", "{name}.yaml"))
-    return [raw("dataset.yaml")] + sorted(
-        raw(folder, f"{name}.yaml")
-        for folder, name in zip(found.folder, found.name)
-        if folder in ("subjects", "objects")
-    )
+    return [str(p) for p in raw_dataset.definition_files(RAW)]
 
 
 def all_outputs(wildcards):

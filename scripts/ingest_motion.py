@@ -5,9 +5,10 @@ import json
 from _helpers import configure_logging, motion_stage, public_roots
 
 from motiondb import tables
-from motiondb.dataset import load_object, load_subject
+from motiondb.dataset import DatasetError, load_object, load_subject
 from motiondb.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
 from motiondb.io import write_atomic
+from motiondb.markersets import dataset_marker_sets
 from motiondb.model import load_marker_sets
 from motiondb.stage import public_message
 from motiondb.taxonomy import load_tree
@@ -23,7 +24,9 @@ def work():
         root,
         motion_id,
         resolve_tag=load_tree().resolve,
-        marker_sets={name: s.labels for name, s in load_marker_sets().items()},
+        marker_sets={name: s.labels for name, s in load_marker_sets().items()} | {
+            name: found if isinstance(found, DatasetError) else found.labels
+            for name, found in dataset_marker_sets(root).items()},
         object_model=lambda object_id: load_object(root, object_id),
         subject=lambda subject_id: load_subject(root, subject_id),
     )

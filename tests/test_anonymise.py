@@ -111,7 +111,8 @@ def test_overrides_add_and_remove(tmp_path):
         ("remove: [{frames: [3, 1]}]\n", "remove[0].frames"),
         ("add: [{frames: [0, 1], box: [900, 0, 5, 5]}]\n", "lies outside"),
         ("blur: []\n", "unknown keys ['blur']"),
-        ("add: [unclosed\n", "not a readable YAML file"),
+        ("add: [unclosed\n", "expected valid YAML, found a syntax error at line 2"),
+        ("[" * 50_000 + "]" * 50_000, "exceeded maximum nesting depth"),
     ],
 )
 def test_override_errors_name_the_file_and_entry(tmp_path, text, message):

@@ -186,8 +186,9 @@ def test_subject_calibration_switch_in_reconstruction(sample_dataset: Path) -> N
     recording = c3d.read_c3d(sample_dataset / "motions" / "walk_slow" / "walk_slow.c3d")
     kin = subject_kinematics("s01")
     markers = recording.markers[:80, [recording.labels.index(n) for n in kin.marker_names]]
-    plain = fit_subject("s01", 1.62, 55.0, "kit", markers, 100.0, IKOptions())
-    calibrated = fit_subject("s01", 1.62, 55.0, "kit", markers, 100.0, IKOptions(),
+    kit = load_marker_sets()["kit"]
+    plain = fit_subject("s01", 1.62, 55.0, kit, markers, 100.0, IKOptions())
+    calibrated = fit_subject("s01", 1.62, 55.0, kit, markers, 100.0, IKOptions(),
                              calibrate_subject=True)
     assert plain.calibration is None and calibration_table("m", plain).num_rows == 0
     cal = calibrated.calibration

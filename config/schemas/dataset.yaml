@@ -72,7 +72,8 @@ properties:
 $defs:
   slug:
     type: string
-    pattern: '^[a-z0-9](?:[a-z0-9_-]{0,62}[a-z0-9])?$'
+    # (?!\n): without it, Python's `$` (jsonschema's) also matches before a final newline.
+    pattern: '^[a-z0-9](?:[a-z0-9_-]{0,62}[a-z0-9])?$(?!\n)'
     description: >-
       an id of 1-64 lower-case letters, digits, '-' or '_', starting and ending with a letter
       or digit

@@ -1,7 +1,8 @@
 # Schema of <root>/motions/<id>/motion.yaml: one recorded trial and its files.
 # The motion id is the folder name (a slug, see dataset.yaml). File paths are relative to the
 # motion folder. References to subjects, objects, institutions, projects, tags and marker sets
-# are checked by motiondb.dataset after this schema, which gives "did you mean" suggestions.
+# are checked by motiondb.dataset after this schema, which gives "did you mean" suggestions;
+# so are repeated tags and files (also through links), and the files on disk.
 $schema: https://json-schema.org/draft/2020-12/schema
 $id: https://motiondb.invalid/schemas/motion.yaml
 title: MotionDB motion
@@ -37,7 +38,6 @@ properties:
         prefix: {$ref: '#/$defs/prefix'}
   tags:
     type: array
-    uniqueItems: true
     items:
       type: string
       minLength: 1
@@ -76,6 +76,7 @@ $defs:
   relpath:
     type: string
     minLength: 1
+    maxLength: 1024
     description: a path relative to the motion folder
   file:
     type: object
@@ -89,9 +90,11 @@ $defs:
         enum: [public, protected, internal]
       sync_offset_s:
         type: number
+        minimum: -86400
+        maximum: 86400
         description: >-
           the offset in seconds between this file's clock and the C3D clock
-          (t_file = t_c3d + sync_offset_s)
+          (t_file = t_c3d + sync_offset_s), at most a day either way
       camera:
         type: string
         minLength: 1

@@ -25,7 +25,11 @@ properties:
       type: array
       minItems: 3
       maxItems: 3
-      items: {type: number}
+      items:
+        type: number
+        minimum: -100
+        maximum: 100
+        description: a coordinate in metres, within 100 m of the object frame's origin
       description: a position [x, y, z] in metres in the object frame
   mesh:
     type: string

@@ -8,8 +8,18 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from motiondb.commands import fit, inspect, model, object, query, release, sample, verify
+from motiondb.commands import (
+    fit,
+    inspect,
+    model,
+    object,
+    query,
+    release,
+    sample,
+    validate,
+    verify,
+)
 
 COMMANDS: tuple[ModuleType, ...] = (
-    fit, inspect, model, object, query, release, sample, verify
+    fit, inspect, model, object, query, release, sample, validate, verify
 )

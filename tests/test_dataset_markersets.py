@@ -1,0 +1,155 @@
+"""A raw dataset's own marker set (markersets/<id>.yaml, issue 14 item 4): OpenSim's gait
+markers on walking2.c3d reconstructed, with offsets the subject calibration fits."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from motiondb.commands import validate
+from motiondb.dataset import DatasetError, load_motion, load_object, load_subject
+from motiondb.ik import IKOptions
+from motiondb.ingest import ingest_motion
+from motiondb.markersets import dataset_marker_sets, known_ids, resolve
+from motiondb.model import load_marker_sets
+from motiondb.reconstruct import reconstruct_from_raw
+from motiondb.sample import write_scale_sample
+from motiondb.taxonomy import load_tree
+
+# OpenSim's gait markers (walking2.c3d): anatomical ones at the model's landmarks (shifted
+# where the KIT set has only the lateral one), clusters near the KIT thigh and shank markers,
+# joint centres at the segments' origins; fractions of body height in the segment frames.
+_LANDMARKS = {label: {"landmark": label} for label in (
+    "RFHD", "LFHD", "RBHD", "LBHD", "C7", "T10", "CLAV", "STRN", "RASI", "LASI", "RPSI",
+    "LPSI", "RMT1", "LMT1")}
+OPENSIM_GAIT = {
+    "description": "OpenSim gait markers (walking2.c3d)",
+    "markers": {
+        **_LANDMARKS,
+        **{f"{s}CAL": {"landmark": f"{s}HEE"} for s in "RL"},
+        **{f"{s}LFC": {"landmark": f"{s}KNE"} for s in "RL"},
+        **{f"{s}LMAL": {"landmark": f"{s}ANK"} for s in "RL"},
+        "RMFC": {"landmark": "RKNE", "shift": [-0.055, 0, 0]},
+        "LMFC": {"landmark": "LKNE", "shift": [0.055, 0, 0]},
+        "RMMAL": {"landmark": "RANK", "shift": [-0.04, 0, 0]},
+        "LMMAL": {"landmark": "LANK", "shift": [0.04, 0, 0]},
+        "RMT2": {"landmark": "RMT1", "shift": [0.014, 0.005, 0]},
+        "LMT2": {"landmark": "LMT1", "shift": [-0.014, 0.005, 0]},
+        **{f"{s}TH{i}": {"landmark": f"{s}THI", "shift": shift}
+           for s in "RL" for i, shift in ((1, [0, 0, 0.02]), (2, [0, 0.03, -0.01]),
+                                          (3, [0, -0.03, -0.01]))},
+        **{f"{s}TB{i}": {"landmark": f"{s}TIP", "shift": shift}
+           for s in "RL" for i, shift in ((1, [0, 0, 0.02]), (2, [0, 0.02, -0.01]),
+                                          (3, [0, -0.02, -0.01]))},
+        **{f"{s}HJC": {"segment": f"{side}_thigh", "offset": [0, 0, 0]}
+           for s, side in (("R", "r"), ("L", "l"))},
+        **{f"{s}KJC": {"segment": f"{side}_shank", "offset": [0, 0, 0]}
+           for s, side in (("R", "r"), ("L", "l"))},
+        **{f"{s}AJC": {"segment": f"{side}_hindfoot", "offset": [0, 0, 0]}
+           for s, side in (("R", "r"), ("L", "l"))},
+    },
+}
+
+
+def _dataset(root: Path, c3d: Path, marker_set: dict, name: str = "opensim_gait") -> Path:
+    """One motion: ``c3d`` worn with the dataset's marker set ``name``."""
+    write_scale_sample(root, 1, seconds=0.3)
+    motion = root / "motions" / "walk_00000"
+    for old in motion.glob("*"):
+        if old.name != "motion.yaml":
+            old.unlink()
+    shutil.copyfile(c3d, motion / "walking2.c3d")
+    spec = yaml.safe_load((motion / "motion.yaml").read_text())
+    spec["files"] = [{"path": "walking2.c3d", "kind": "c3d", "visibility": "public"}]
+    spec["subjects"][0]["marker_set"] = name
+    (motion / "motion.yaml").write_text(yaml.safe_dump(spec, sort_keys=False))
+    subject = root / "subjects" / f"{spec['subjects'][0]['id']}.yaml"
+    doc = yaml.safe_load(subject.read_text())
+    doc.update(height=1.80, mass=72.6, anthropometrics={})  # OpenSim's subject01
+    subject.write_text(yaml.safe_dump(doc))
+    (root / "markersets").mkdir()
+    (root / "markersets" / f"{name}.yaml").write_text(yaml.safe_dump(marker_set))
+    return root
+
+
+def _ingest(root: Path):
+    sets = {n: s.labels for n, s in load_marker_sets().items()} | {
+        n: s if isinstance(s, DatasetError) else s.labels
+        for n, s in dataset_marker_sets(root).items()}
+    return ingest_motion(root, "walk_00000", resolve_tag=load_tree().resolve, marker_sets=sets,
+                         object_model=lambda o: load_object(root, o),
+                         subject=lambda s: load_subject(root, s))
+
+
+@pytest.fixture(scope="module")
+def walking(shared_data: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _dataset(tmp_path_factory.mktemp("walking"),
+                    shared_data / "c3d" / "forceplates" / "walking2.c3d", OPENSIM_GAIT)
+
+
+def test_the_dataset_marker_set_is_placed_on_the_model(walking: Path) -> None:
+    (gait,) = resolve(walking, ["opensim_gait"]).values()
+    kit = {m.name: m for m in load_marker_sets()["kit"].markers}
+    placed = {m.name: m for m in gait.markers}
+    assert len(placed) == 44 and set(known_ids(walking)) >= {"kit", "cmu", "opensim_gait"}
+    assert placed["RLFC"] == kit["RKNE"].__class__("RLFC", "r_thigh", kit["RKNE"].offset)
+    assert placed["RMFC"].offset == pytest.approx(np.add(kit["RKNE"].offset, [-0.055, 0, 0]))
+    assert (placed["LHJC"].segment, placed["LHJC"].offset) == ("l_thigh", (0.0, 0.0, 0.0))
+
+
+def test_opensim_gait_markers_are_reconstructed(walking: Path) -> None:
+    ingested = _ingest(walking)
+    assert ingested.status == "ok", ingested.error
+    summary = ingested.summary()
+    (subject,) = [e for e in summary["entities"] if e["kind"] == "subject"]
+    assert subject["n_markers"] == 44 and subject["detected_marker_set"] == "opensim_gait"
+    assert not [w for w in ingested.warnings if "not in opensim_gait" in w or "missing" in w]
+    markers = ingested.tables["markers"]
+    seen = markers.to_pandas().dropna(subset=["x_m"]).groupby("frame").size()
+    fittable = int((seen >= 22).sum())  # the walker enters and leaves the capture volume
+    errors = {}
+    for calibrate in (False, True):
+        produced, _, fits = reconstruct_from_raw(str(walking), summary, markers, IKOptions(),
+                                                 calibrate)
+        (fit,) = fits
+        assert fit.fit.fitted.sum() >= 0.95 * fittable > 500
+        held_out = np.ones(len(fit.fit.fitted), bool)
+        if calibrate:
+            held_out[list(fit.calibration.frames)] = False  # errors out of sample
+        errors[calibrate] = float(np.nanmean(fit.fit.mean_error_m[held_out]))
+        assert produced["joint_angles"].num_rows > 0
+    # rough cluster placements: 54 mm before calibration; 18 mm after, on frames it did not see
+    assert errors[False] < 0.07
+    assert errors[True] < 0.5 * errors[False]
+
+
+def test_marker_set_problems_fail_only_the_motions_naming_it(tmp_path: Path) -> None:
+    broken = {"markers": {"RASI": {"landmark": "RASIS"}, "X": {"segment": "r_thig",
+                                                             "offset": [0, 0, 0]},
+                          "Y": {"landmark": "C7"}}}
+    root = tmp_path / "raw"
+    write_scale_sample(tmp_path / "src", 1, seconds=0.3)
+    source = tmp_path / "src" / "motions" / "walk_00000" / "walk_00000.c3d"
+    _dataset(root, source, broken, name="lab_set")
+    ingested = _ingest(root)
+    assert ingested.status == "failed"
+    assert "markersets/lab_set.yaml: markers.RASI.landmark: expected a landmark of the model" \
+        in ingested.error and "did you mean 'RASI'" in ingested.error
+    assert "markers.X.segment: expected a segment of the MMM model, found 'r_thig'; did you " \
+           "mean 'r_thigh'" in ingested.error
+    report = validate.check(root)
+    assert report.status == "problems"
+    assert any(p.field == "markers.X.segment" for p in report.problems)
+    spec = yaml.safe_load((root / "motions" / "walk_00000" / "motion.yaml").read_text())
+    spec["subjects"][0]["marker_set"] = "lab_sett"
+    (root / "motions" / "walk_00000" / "motion.yaml").write_text(yaml.safe_dump(spec))
+    with pytest.raises(DatasetError, match="did you mean 'lab_set'"):
+        load_motion(root, "walk_00000", marker_sets=known_ids(root))
+    (root / "markersets" / "kit.yaml").write_text(yaml.safe_dump(OPENSIM_GAIT))
+    assert "one of MotionDB's marker sets" in str(dataset_marker_sets(root)["kit"])
+    (root / "markersets" / "bad.yaml").write_text("markers: {A: {landmark: C7, offset: 3}}\n")
+    assert "markers.A" in str(dataset_marker_sets(root)["bad"])

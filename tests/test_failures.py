@@ -186,6 +186,23 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
     assert not (tmp_path / "release" / "release.json").exists()
 
 
+def test_a_read_only_results_folder_is_refused_before_any_job(lab, tmp_path: Path) -> None:
+    raw, _, _ = lab
+    results = tmp_path / "results"
+    results.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m,ro", "tmpfs", str(results)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a read-only tmpfs here")
+    try:
+        run = snakemake("--config", f"raw={raw}", f"results={results}")
+    finally:
+        subprocess.run(["umount", "-l", str(results)], check=False)
+    assert run.returncode != 0
+    assert (f"{results}: cannot write the results folder (Read-only file system); give the run "
+            "a writable folder") in run.stderr
+    assert "localrule ingest_motion" not in run.stdout + run.stderr  # no job started
+
+
 def test_config_values_from_the_command_line_get_their_types(tmp_path: Path) -> None:
     config = {"ik": {"calibrate": "true", "object_max_gap_s": "0.2", "solver": "lm",
                      "marker_weights": {"LASI": "2"}},

@@ -12,7 +12,7 @@ ingestion or reconstruction, one with internal capture data), from a checkout of
 3. ``--kills`` release builds killed at random moments, then rebuilt: SHA256SUMS must equal the
    reference's, and no archive in place may be truncated.
 
-Prints one row per kill (moment, what was running, partial files found, outcome of the rerun)
+Prints one row per kill (moment, the last job started, partial files found, outcome of the rerun)
 and the totals; exits 1 when any fault was not survived.
 """
 
@@ -111,7 +111,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         print(f"reference run: {duration:.1f} s wall on {os.cpu_count()} cores (the benchmark "
               f"process unpinned); load {os.getloadavg()[0]:.1f}; {len(expected)} published "
               "files")
-        print(f"{'kill':>4} {'at (s)':>7} {'running':<20} {'partial':>7}  rerun")
+        print(f"{'kill':>4} {'at (s)':>7} {'last job started':<20} {'partial':>7}  rerun")
         survived, rows = 0, 0
         for k in range(1, args.kills + 1):
             results, log = base / f"run-{k}", base / f"run-{k}.log"

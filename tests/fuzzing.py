@@ -30,16 +30,20 @@ import random
 import resource
 import select
 import struct
-import subprocess
 import sys
 import time
 import traceback
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
+
+if __package__:  # imported as tests.fuzzing (the benchmarks)
+    from .fuzz_pool import Worker, run_pool
+else:  # imported as fuzzing (the tests) or run as the worker script: tests/ is on sys.path
+    from fuzz_pool import Worker, run_pool
 
 BLOCK = 512
 INTEL, DEC, MIPS = 84, 85, 86
@@ -839,21 +843,12 @@ class Result:
     seconds: float = 0.0
 
 
-class _Worker:
-    """One worker process and the case it is reading."""
+class _Worker(Worker[Case, Result]):
+    """A worker process reading mutants of ``sources`` with ``reader``."""
 
     def __init__(self, sources: Mapping[str, Path], memory_mb: int, reader: str) -> None:
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        self.process = subprocess.Popen(
-            [sys.executable, __file__, "worker"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-            env=env,
-        )
-        assert self.process.stdin is not None and self.process.stdout is not None
-        self.stdin, self.stdout = self.process.stdin, self.process.stdout
+        super().__init__([sys.executable, __file__, "worker"], env)
         setup = {"memory_mb": memory_mb, "reader": reader,
                  "sources": {k: str(v) for k, v in sources.items()}}
         self.stdin.write(json.dumps(setup) + "\n")
@@ -862,35 +857,18 @@ class _Worker:
         if not started or self.stdout.readline() != '"ready"\n':
             self.process.kill()
             raise RuntimeError(f"fuzz worker {self.process.pid} did not start")
-        self.case: Case | None = None
-        self.deadline = math.inf
 
-    def start(self, case: Case, timeout_s: float) -> None:
-        self.case, self.deadline = case, time.monotonic() + timeout_s
-        line = {"id": case.id, "source": case.source, "ops": list(case.ops)}
-        self.stdin.write(json.dumps(line) + "\n")
-        self.stdin.flush()
+    def request(self, case: Case) -> dict[str, Any]:
+        return {"id": case.id, "source": case.source, "ops": list(case.ops)}
 
-    def answer(self) -> Result | None:
-        """The result of its case, or None when the process ended instead of answering."""
-        assert self.case is not None
-        line = self.stdout.readline()
-        if not line:
-            return None
-        verdict = json.loads(line)
-        case, self.case = self.case, None
-        if "fuzzer_error" in verdict:
-            raise RuntimeError(f"fuzzer error on case {case}: {verdict['fuzzer_error']}")
-        return Result(case, verdict["outcome"], verdict["site"], verdict["message"],
-                      verdict["seconds"])
+    def result(self, case: Case, answer: dict[str, Any]) -> Result:
+        if "fuzzer_error" in answer:
+            raise RuntimeError(f"fuzzer error on case {case}: {answer['fuzzer_error']}")
+        return Result(case, answer["outcome"], answer["site"], answer["message"],
+                      answer["seconds"])
 
-    def stop(self) -> int:
-        """End the process (it is ours) and return its exit status."""
-        self.process.kill()
-        status = self.process.wait()
-        self.stdin.close()
-        self.stdout.close()
-        return status
+    def lost(self, case: Case, outcome: str, detail: str) -> Result:
+        return Result(case, outcome, detail)
 
 
 def run_cases(
@@ -908,35 +886,8 @@ def run_cases(
     A case over ``timeout_s`` is a hang and one ending its process a death: the worker is killed
     and replaced, the other workers go on.
     """
-    queue = deque(cases)
     start = partial(_Worker, sources, memory_mb, reader)
-    pool = [start() for _ in range(max(1, min(workers, len(queue))))]
-    results: list[Result] = []
-    try:
-        while queue or any(w.case for w in pool):
-            for worker in pool:
-                if worker.case is None and queue:
-                    worker.start(queue.popleft(), timeout_s)
-            busy = [w for w in pool if w.case is not None]
-            wait = max(min(w.deadline for w in busy) - time.monotonic(), 0.0)
-            readable = select.select([w.stdout for w in busy], [], [], wait)[0]
-            for i, worker in enumerate(pool):
-                if worker.case is None:
-                    continue
-                if worker.stdout in readable:
-                    result = worker.answer()
-                    if result is None:
-                        result = Result(worker.case, "died", f"exit status {worker.stop()}")
-                        pool[i] = start()
-                    results.append(result)
-                elif time.monotonic() >= worker.deadline:
-                    results.append(Result(worker.case, "hang", f"over {timeout_s:g} s"))
-                    worker.stop()
-                    pool[i] = start()
-    finally:
-        for worker in pool:
-            worker.stop()
-    return sorted(results, key=lambda r: r.case.id)
+    return run_pool(cases, start, workers=workers, timeout_s=timeout_s)
 
 
 def tally(results: Iterable[Result]) -> dict[str, int]:

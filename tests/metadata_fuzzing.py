@@ -31,21 +31,24 @@ import json
 import os
 import random
 import resource
-import select
 import shutil
-import subprocess
 import sys
 import time
 import traceback
 import unicodedata
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, partial
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+if __package__:  # imported as tests.metadata_fuzzing (the benchmarks)
+    from .fuzz_pool import Worker, run_pool
+else:  # imported as metadata_fuzzing (the tests) or run as the worker script: tests/ on sys.path
+    from fuzz_pool import Worker, run_pool
 
 OUTCOMES = ("accepted", "rejected", "unclear", "escape", "crash", "memory", "hang", "died")
 FAILURES = OUTCOMES[2:]
@@ -704,43 +707,24 @@ def _worker(base: Path, work: Path, memory_mb: int) -> None:
         print(json.dumps(answer), flush=True)
 
 
-class _Worker:
-    """A worker process and the case it is loading."""
+class _Worker(Worker[Case, Result]):
+    """A worker process loading mutants of ``base`` made in ``work``."""
 
     def __init__(self, base: Path, work: Path, memory_mb: int) -> None:
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}
-        self.process = subprocess.Popen(
-            [sys.executable, __file__, "worker", str(base), str(work), str(memory_mb)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-            text=True, env=env,
-        )
-        self.case: Case | None = None
-        self.deadline = 0.0
+        super().__init__(
+            [sys.executable, __file__, "worker", str(base), str(work), str(memory_mb)], env)
+        self.base, self.work = base, work
 
-    @property
-    def stdout(self) -> Any:
-        return self.process.stdout
+    def request(self, case: Case) -> dict[str, Any]:
+        return {"id": case.id, "seed": case.seed}
 
-    def start(self, case: Case, timeout_s: float) -> None:
-        assert self.process.stdin is not None
-        self.case, self.deadline = case, time.monotonic() + timeout_s
-        self.process.stdin.write(json.dumps({"id": case.id, "seed": case.seed}) + "\n")
-        self.process.stdin.flush()
+    def result(self, case: Case, answer: dict[str, Any]) -> Result:
+        return Result(case, answer["outcome"], answer["detail"], answer["site"],
+                      tuple(answer["mutations"]), answer["seconds"])
 
-    def answer(self) -> Result | None:
-        assert self.process.stdout is not None and self.case is not None
-        line = self.process.stdout.readline()
-        case, self.case = self.case, None
-        if not line:
-            self.case = case
-            return None
-        data = json.loads(line)
-        return Result(case, data["outcome"], data["detail"], data["site"],
-                      tuple(data["mutations"]), data["seconds"])
-
-    def stop(self) -> int:
-        self.process.kill()
-        return self.process.wait()
+    def lost(self, case: Case, outcome: str, detail: str) -> Result:
+        return Result(case, outcome, detail, mutations=_described(case, self.base, self.work))
 
 
 def run_cases(
@@ -755,38 +739,8 @@ def run_cases(
     """Every case loaded by a pool of `workers` processes (each limited to `memory_mb` of
     address space, `timeout_s` per case); results in case order. A worker that hangs or dies
     is replaced; the case is then a hang or a death."""
-    queue = deque(cases)
-    pool = [_Worker(base, work, memory_mb) for _ in range(max(1, min(workers, len(queue))))]
-    results: list[Result] = []
-    try:
-        while queue or any(w.case for w in pool):
-            for worker in pool:
-                if worker.case is None and queue:
-                    worker.start(queue.popleft(), timeout_s)
-            busy = [w for w in pool if w.case is not None]
-            wait = max(min(w.deadline for w in busy) - time.monotonic(), 0.0)
-            readable = select.select([w.stdout for w in busy], [], [], wait)[0]
-            for i, worker in enumerate(pool):
-                if worker.case is None:
-                    continue
-                case = worker.case
-                if worker.stdout in readable:
-                    result = worker.answer()
-                    if result is None:
-                        status = worker.stop()
-                        result = Result(case, "died", f"exit status {status}",
-                                        mutations=_described(case, base, work))
-                        pool[i] = _Worker(base, work, memory_mb)
-                    results.append(result)
-                elif time.monotonic() >= worker.deadline:
-                    worker.stop()
-                    results.append(Result(case, "hang", f"over {timeout_s:g} s",
-                                          mutations=_described(case, base, work)))
-                    pool[i] = _Worker(base, work, memory_mb)
-    finally:
-        for worker in pool:
-            worker.stop()
-    return sorted(results, key=lambda r: r.case.id)
+    start = partial(_Worker, base, work, memory_mb)
+    return run_pool(cases, start, workers=workers, timeout_s=timeout_s)
 
 
 def _described(case: Case, base: Path, work: Path) -> tuple[str, ...]:

@@ -350,7 +350,7 @@ class PlannedInputs(NamedTuple):
     videos: tuple[Path, ...]
     """Its videos and their blur override files (<video stem>.blur.yaml) that exist."""
     definitions: tuple[Path, ...]
-    """The subject and object files it names."""
+    """The subject, object and marker set files it names (that exist)."""
 
 
 @dataclass(frozen=True)

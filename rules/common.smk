@@ -62,7 +62,7 @@ def _entity_files(spec):
 
 def motion_inputs(wildcards):
     """Raw files one motion's ingestion reads: its metadata, its files and static trials, the
-    subjects and objects it names."""
+    subjects, objects and dataset marker sets it names."""
     spec = _motion_spec(wildcards.motion)
     return {
         "spec": raw("motions", wildcards.motion, "motion.yaml"),
@@ -72,9 +72,9 @@ def motion_inputs(wildcards):
 
 
 def subject_and_object_files(wildcards):
-    """Subject and object files one motion's reconstruction reads (sizes, object markers)."""
-    spec = _motion_spec(wildcards.motion)
-    return [] if spec is None else _entity_files(spec)
+    """Subject, object and marker set files one motion's reconstruction reads (sizes, object
+    markers, the dataset's own marker sets)."""
+    return _entity_files(_motion_spec(wildcards.motion))
 
 
 def video_inputs(wildcards):

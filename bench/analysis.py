@@ -4,7 +4,7 @@ Reads a workflow results folder (default ``results``) made from the bundled samp
 contacts of the reconstructed motions against the sample's ground truth (missed and wrong
 frames, as the seed paper's 4.53 % / 2.13 %), the CoM's margin inside the support polygon in
 quiet standing, and, with ``../shared/data``, CoM and angular momentum against the values
-MMMTools stored in a legacy MMM file. Writes ``<results>/bench/analysis.md``.
+MMMTools stored in a legacy MMM file. Writes ``<results>/bench/mechanics.md``.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
-from motiondb.io import write_atomic
-from motiondb.paths import SHARED_DATA
+from motiondb.files import write_atomic
+from motiondb.resources import SHARED_DATA
 
 _STANDING = {"pour_cup": None, "whisk_bowl": None, "push_recovery": 0.8}  # until t (s)
 
@@ -56,11 +56,11 @@ def standing_margins(results: Path) -> list[tuple[str, int, float, float]]:
 
 def mmmtools_figures() -> list[str]:
     """CoM and angular momentum against MMMTools' stored values (lines of the report)."""
-    from motiondb import analysis
-    from motiondb.analysis_tables import mmm_configurations
-    from motiondb.kinematics import build
-    from motiondb.mmmxml import read_mmm
-    from motiondb.model import load_model, scale
+    from motiondb.analysis import mechanics
+    from motiondb.analysis.analyse import mmm_configurations
+    from motiondb.body.kinematics import build
+    from motiondb.body.model import load_model, scale
+    from motiondb.formats.mmm import read_mmm
 
     path = SHARED_DATA / "mmm/motions/legacy_with_com_angmom_mmm.xml"
     if not path.exists():
@@ -69,7 +69,7 @@ def mmmtools_figures() -> list[str]:
     kin = build(scale(load_model(), motion.height_m, motion.mass_kg))
     q = mmm_configurations(motion, kin)
     rate = 1.0 / np.diff(motion.pose_times_s).mean()
-    dyn = analysis.dynamics(kin, q, analysis.joint_velocities(q, rate))
+    dyn = mechanics.dynamics(kin, q, mechanics.joint_velocities(q, rate))
     d = 1e3 * (dyn.com_m - motion.com_m)
     inner = slice(5, -5)
     ours, stored = dyn.angular_momentum[inner], motion.angular_momentum[inner]
@@ -111,5 +111,5 @@ def main(argv: list[str], pinning: str = "") -> int:
     lines += ["", *mmmtools_figures()]
     text = "\n".join(lines) + "\n"
     print(text)
-    write_atomic(args.results / "bench" / "analysis.md", text)
+    write_atomic(args.results / "bench" / "mechanics.md", text)
     return 0

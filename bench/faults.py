@@ -33,7 +33,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from motiondb import index
+from motiondb.db import index
 from tests.lab import checkout, hostile_lab, published, workflow_command
 
 SEED = 14

@@ -2,11 +2,11 @@
 file the project's writer makes, each read by a worker process under a time and a memory limit.
 
 The mutation engine, the worker pool and the outcome classes are those of the test suite's short
-run (``tests/fuzzing.py``): every mutant is read by :func:`motiondb.c3d.parse_c3d` and, when it
-loads, checked for consistency and rendered as ``inspect`` JSON (strict) and text. Prints and
-writes the counts per outcome, the failure sites with an example recipe each (all failing recipes
-also go to ``--failures`` as JSON, ready to become fixtures under ``tests/data/fuzz/``), the wall
-time, the read time per case and the machine's load average. Exits 1 when anything failed.
+run (``tests/fuzzing.py``): every mutant is read by :func:`motiondb.formats.c3d.parse_c3d` and,
+when it loads, checked for consistency and rendered as ``inspect`` JSON (strict) and text. Prints
+and writes the counts per outcome, the failure sites with an example recipe each (all failing
+recipes also go to ``--failures`` as JSON, ready to become fixtures under ``tests/data/fuzz/``),
+the wall time, the read time per case and the machine's load average. Exits 1 when anything failed.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiondb.paths import PROJECT_ROOT, SHARED_DATA
+from motiondb.resources import PROJECT_ROOT, SHARED_DATA
 from tests.fuzzing import (
     FAILURES,
     MEMORY_MB,

@@ -22,8 +22,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from motiondb.paths import PROJECT_ROOT
-from motiondb.sample import write_sample
+from motiondb.resources import PROJECT_ROOT
+from motiondb.sample.writer import write_sample
 from tests.metadata_fuzzing import (
     MEMORY_MB,
     OUTCOMES,
@@ -106,7 +106,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
                             workers=args.workers, timeout_s=args.timeout,
                             memory_mb=args.memory_mb)
         wall_s, after = time.monotonic() - started, os.getloadavg()
-    source = str(args.raw) if args.raw else "the bundled sample (motiondb.sample.write_sample)"
+    source = str(args.raw) if args.raw else "the bundled sample (write_sample)"
     text = "\n".join(_report(results, args, source, wall_s, (before, after), pinning)) + "\n"
     print(text, end="")
     failed = [{"case": r.case.id, "seed": r.case.seed, "outcome": r.outcome, "site": r.site,

@@ -3,12 +3,12 @@
 For each dataset, every method fits the same frames on the same scaled MMM model and marker set
 (joint set ``markers``: the whole body without fingers and eyes):
 
-- ``subplex``: :class:`motiondb.ik.Solver` with NLopt's LN_SBPLX, the seed paper's method (slow:
-  only the first ``--subplex-frames`` frames, on one dataset per group unless ``--subplex-all``);
-  ``lm`` is run again on exactly those frames for the comparison.
+- ``subplex``: :class:`motiondb.recon.ik.Solver` with NLopt's LN_SBPLX, the seed paper's method
+  (slow: only the first ``--subplex-frames`` frames, on one dataset per group unless
+  ``--subplex-all``); ``lm`` is run again on exactly those frames for the comparison.
 - ``lm``: the default bounded Levenberg–Marquardt solver.
-- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.calibration`` (n/a while that
-  module is not importable).
+- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.body.calibration`` (n/a while
+  that module is not importable).
 - ``opensim``: OpenSim's InverseKinematicsTool (default accuracy 1e-5) on the model exported by
   :func:`to_osim` (the coordinates outside the joint set locked at 0, the root's default pose set
   to the pelvis fit ``lm`` starts from) and the markers written to a .trc file here; its .mot is
@@ -50,14 +50,14 @@ import pinocchio as pin
 import pyarrow.parquet as pq
 import yaml
 
-from motiondb import c3d
-from motiondb.ik import IKOptions, Solver
-from motiondb.kinematics import Kinematics, build, marker_positions
-from motiondb.mmmxml import read_mmm
-from motiondb.model import MarkerSet, load_marker_sets, load_model, scale
-from motiondb.osim import to_osim
-from motiondb.paths import PROJECT_ROOT, SHARED_DATA
-from motiondb.sample import MARKER_NOISE_M, write_sample
+from motiondb.body.kinematics import Kinematics, build, marker_positions
+from motiondb.body.model import MarkerSet, load_marker_sets, load_model, scale
+from motiondb.formats import c3d
+from motiondb.formats.mmm import read_mmm
+from motiondb.formats.osim import to_osim
+from motiondb.recon.ik import IKOptions, Solver
+from motiondb.resources import PROJECT_ROOT, SHARED_DATA
+from motiondb.sample.writer import MARKER_NOISE_M, write_sample
 
 JOINT_SET = "markers"
 MASS_KG = 70.0  # body mass when it is unknown: irrelevant to kinematics
@@ -336,17 +336,17 @@ def run_solver(
 
 def _calibrate() -> tuple[Callable | None, str]:
     try:
-        module = importlib.import_module("motiondb.calibration")
+        module = importlib.import_module("motiondb.body.calibration")
     except ImportError as exc:
-        return None, f"n/a: motiondb.calibration not importable ({exc})"
+        return None, f"n/a: motiondb.body.calibration not importable ({exc})"
     function = getattr(module, "calibrate", None)
     if function is None:
-        return None, "n/a: motiondb.calibration has no calibrate()"
+        return None, "n/a: motiondb.body.calibration has no calibrate()"
     return function, ""
 
 
 def run_calibrated(case: Case, repeats: int) -> Result:
-    """``lm`` on the model calibrated to the subject by ``motiondb.calibration.calibrate``."""
+    """``lm`` on the model calibrated to the subject by ``motiondb.body.calibration.calibrate``."""
     calibrate, why = _calibrate()
     if calibrate is None:
         return Result(case.name, "lm+calib", note=why)

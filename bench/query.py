@@ -2,12 +2,12 @@
 
 Writes ``--motions`` synthetic motions (default 1,000,000) with ``--tags`` distinct tags each
 (default 8), drawn with a fixed seed from the project's tree (leaves and inner nodes alike), as
-the published Parquet tables, builds the index from them with :func:`motiondb.index.build_index`
+the published Parquet tables, builds the index from them with :func:`motiondb.db.index.build_index`
 (timed: wall-clock seconds), then times a 5-term boolean query with subtree terms ``--runs``
 times on a read-only connection, each run (parse, resolve, compile, execute, fetch) as
 
-- ``motion_ids``: :func:`motiondb.query.motion_ids`, the sorted id strings of all matches;
-- ``matching set``: :func:`motiondb.query.matching_keys`, the matches as motion keys only;
+- ``motion_ids``: :func:`motiondb.db.query.motion_ids`, the sorted id strings of all matches;
+- ``matching set``: :func:`motiondb.db.query.matching_keys`, the matches as motion keys only;
 - the same two with the previous SQL shape as the baseline: ``tag_bits_<w>`` UBIGINT columns
   (bit ``k % 64`` of column ``k // 64`` for node ``k`` and its ancestors) in one row per motion,
   tested row by row (``SELECT motion_id ... WHERE (tag_bits_1 & ?) <> 0 AND ... ORDER BY
@@ -33,9 +33,19 @@ import duckdb
 import numpy as np
 import pyarrow as pa
 
-from motiondb import index, tables
-from motiondb.paths import PROJECT_ROOT
-from motiondb.query import And, Expr, Not, Or, Tag, compile_query, matching_keys, motion_ids, parse
+from motiondb.db import index, tables
+from motiondb.db.query import (
+    And,
+    Expr,
+    Not,
+    Or,
+    Tag,
+    compile_query,
+    matching_keys,
+    motion_ids,
+    parse,
+)
+from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import Tree, load_tree
 
 QUERY = "locomotion/bipedal AND (forward OR backward) AND NOT slow OR sport/kick"

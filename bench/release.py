@@ -1,10 +1,10 @@
 """Release benchmark: time and size of building and verifying the release archives.
 
 Builds the release of an existing workflow results folder (default ``results/``, the bundled
-sample after ``make run``) twice into temporary folders with :mod:`motiondb.release` and times
-each stage in CPU seconds of this process (pinned to one core by ``bench.__main__``): planning
+sample after ``make run``) twice into temporary folders with :mod:`motiondb.release.archive` and
+times each stage in CPU seconds of this process (pinned to one core by ``bench.__main__``): planning
 (hashing every file, the generated documents), the private-value scan, writing the archives
-(tar + gzip), and :func:`motiondb.verify.verify_path` (checksums, safe unpacking, manifests,
+(tar + gzip), and :func:`motiondb.release.verify.verify_path` (checksums, safe unpacking, manifests,
 schemas). Reports the content and archive sizes and whether the two builds are byte-identical.
 """
 
@@ -17,10 +17,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TypeVar
 
-from motiondb.paths import PROJECT_ROOT
 from motiondb.privacy import load_gate
-from motiondb.release import DEFAULT_PART_MAX_MB, check_private, plan_release, write_release
-from motiondb.verify import verify_path
+from motiondb.release.archive import DEFAULT_PART_MAX_MB, check_private, plan_release, write_release
+from motiondb.release.verify import verify_path
+from motiondb.resources import PROJECT_ROOT
 
 T = TypeVar("T")
 

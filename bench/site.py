@@ -22,10 +22,10 @@ import numpy as np
 import pyarrow.parquet as pq
 import yaml
 
-from motiondb import tables
-from motiondb.paths import PROJECT_ROOT
-from motiondb.site import build_site
+from motiondb.db import tables
+from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
+from motiondb.web.site import build_site
 
 TARGET_S = 120.0
 EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "joint_angles",

@@ -7,7 +7,7 @@ share of marked frames in which the blur boxes cover at least 80 % of it — wit
 (the workflow) and, as the baseline in the same run, without it (detections only, gaps up to
 ``max_gap_frames`` interpolated). It also counts blur boxes on marked frames that cover no
 marked face, and times the detector (CPU s per analysed frame, one core) and the whole web
-transcode (:func:`motiondb.webvideo.process_video`: detection, following, blurring, two H.264
+transcode (:func:`motiondb.media.publish.process_video`: detection, following, blurring, two H.264
 encodes, poster, thumbnails).
 """
 
@@ -24,8 +24,8 @@ import cv2
 import numpy as np
 import yaml
 
-from motiondb import anonymise, webvideo
-from motiondb.paths import PROJECT_ROOT, SHARED_DATA
+from motiondb.media import anonymise, publish
+from motiondb.resources import PROJECT_ROOT, SHARED_DATA
 
 MARKED = PROJECT_ROOT / "tests" / "data" / "reference_video_faces.yaml"
 COVERED = 0.8  # a face counts as blurred when this share of its marked box is covered
@@ -56,7 +56,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     timing = ["| video | frames | detector CPU s / analysed frame | pipeline frames/s |",
               "|---|--:|--:|--:|"]
     for path in videos:
-        frames = list(itertools.islice(webvideo.frames_rgb(path, None), args.frames))
+        frames = list(itertools.islice(publish.frames_rgb(path, None), args.frames))
         faces = anonymise.find_faces(frames, detector)
         analysed = sum(d is not None for d in faces.detections)
         observed = [d or [] for d in faces.detections]
@@ -74,8 +74,8 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         detect_cpu = _detector_cpu(detector, frames[:: settings.detect_every][:20])
         with tempfile.TemporaryDirectory(prefix="bench-video-") as tmp:
             began = time.process_time()
-            made = webvideo.process_video(path, Path(tmp), path.stem, True, detector,
-                                          webvideo.WebSettings(), max_frames=args.frames)
+            made = publish.process_video(path, Path(tmp), path.stem, True, detector,
+                                          publish.WebSettings(), max_frames=args.frames)
             pipeline = time.process_time() - began
         timing.append(f"| {path.name} | {made.frames} ({analysed} analysed) | {detect_cpu:.3f} "
                       f"| {made.frames / pipeline:.1f} |")

@@ -37,9 +37,9 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from motiondb.dataset import SUBJECTS_DIR, read_yaml
+from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
-from motiondb.tables import TABLES
+from motiondb.raw.dataset import SUBJECTS_DIR, read_yaml
 
 MIN_TEXT_LENGTH = 3
 MIN_DIGITS = 5
@@ -248,7 +248,7 @@ class Gate:
 
     def check_table(self, where: str, table: pa.Table, name: str | None = None) -> list[Finding]:
         """Findings in a table's column names, metadata, text columns and integer columns;
-        each names the column, the row and, for the tables of :mod:`motiondb.tables`, its
+        each names the column, the row and, for the tables of :mod:`motiondb.db.tables`, its
         key."""
         name = name or (table.schema.metadata or {}).get(b"table", b"").decode() or None
         findings = self.check_text(f"{where}: column names and metadata", " ".join(

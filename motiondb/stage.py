@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import TypeVar
 
 from motiondb.errors import MotionDBError
-from motiondb.io import write_atomic
+from motiondb.files import write_atomic
 
 STAGES = ("ingest", "reconstruct", "analysis", "video")
 """The per-motion stages, in the order their data flows."""

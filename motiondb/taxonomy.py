@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from motiondb.errors import InputError
-from motiondb.paths import TAXONOMY_DIR
+from motiondb.resources import TAXONOMY_DIR
 
 if TYPE_CHECKING:
     import pandas as pd

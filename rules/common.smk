@@ -3,8 +3,8 @@ import os
 import sys
 from functools import cache
 
-from motiondb import dataset as raw_dataset
-from motiondb.markersets import known_ids, problems as marker_set_problems
+from motiondb.raw import dataset as raw_dataset
+from motiondb.body.markersets import known_ids, problems as marker_set_problems
 from motiondb.stage import STAGES
 from motiondb.taxonomy import load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
@@ -50,7 +50,7 @@ def _motion_folders():
 
 @cache
 def _motion_spec(motion):
-    """The raw files one motion reads (motiondb.dataset.PlannedInputs), as far as its
+    """The raw files one motion reads (motiondb.raw.dataset.PlannedInputs), as far as its
     motion.yaml can be read: a motion with problems still gets the inputs it names, so that
     fixing them reruns it (ingestion reports the problems)."""
     return raw_dataset.planned_inputs(RAW, motion)

@@ -6,8 +6,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 from _helpers import configure_logging, motion_stage
 
-from motiondb import tables
-from motiondb.analysis_tables import ANALYSIS_TABLES, analyse_from_raw
+from motiondb.analysis.analyse import ANALYSIS_TABLES, analyse_from_raw
+from motiondb.db import tables
 from motiondb.stage import StageStatus, read_status, write_status
 
 log = configure_logging(snakemake)  # noqa: F821

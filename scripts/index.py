@@ -6,7 +6,7 @@ from pathlib import Path
 from _helpers import configure_logging
 
 from motiondb import privacy
-from motiondb.index import build_index
+from motiondb.db.index import build_index
 from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821

@@ -4,12 +4,12 @@ import json
 
 from _helpers import configure_logging, motion_stage, public_roots
 
-from motiondb import tables
-from motiondb.dataset import DatasetError, load_object, load_subject
-from motiondb.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
-from motiondb.io import write_atomic
-from motiondb.markersets import dataset_marker_sets
-from motiondb.model import load_marker_sets
+from motiondb.body.markersets import dataset_marker_sets
+from motiondb.body.model import load_marker_sets
+from motiondb.db import tables
+from motiondb.files import write_atomic
+from motiondb.raw.dataset import DatasetError, load_object, load_subject
+from motiondb.raw.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
 from motiondb.stage import public_message
 from motiondb.taxonomy import load_tree
 

@@ -4,11 +4,11 @@ import json
 
 from _helpers import configure_logging
 
+from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.commands.model import model_report
-from motiondb.io import write_atomic
-from motiondb.model import load_marker_sets, load_model, scale
-from motiondb.osim import to_osim
-from motiondb.urdf import to_urdf
+from motiondb.files import write_atomic
+from motiondb.formats.osim import to_osim
+from motiondb.formats.urdf import to_urdf
 
 log = configure_logging(snakemake)  # noqa: F821
 params = snakemake.params  # noqa: F821

@@ -6,7 +6,7 @@ from pathlib import Path
 from _helpers import configure_logging
 
 from motiondb import privacy
-from motiondb.io import write_atomic
+from motiondb.files import write_atomic
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # noqa: F821

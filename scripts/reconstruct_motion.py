@@ -7,10 +7,10 @@ import numpy as np
 import pyarrow.parquet as pq
 from _helpers import configure_logging, motion_stage
 
-from motiondb import tables
-from motiondb.ik import IKOptions
-from motiondb.mmmxml import write_mmm
-from motiondb.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_from_raw
+from motiondb.db import tables
+from motiondb.formats.mmm import write_mmm
+from motiondb.recon.ik import IKOptions
+from motiondb.recon.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_from_raw
 from motiondb.stage import StageStatus, write_status
 
 log = configure_logging(snakemake)  # noqa: F821

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from _helpers import configure_logging
 
-from motiondb.release import build_release
+from motiondb.release.archive import build_release
 
 log = configure_logging(snakemake)  # noqa: F821
 params, output = snakemake.params, snakemake.output  # noqa: F821

@@ -2,7 +2,7 @@
 
 from _helpers import configure_logging
 
-from motiondb.sample import write_sample
+from motiondb.sample.writer import write_sample
 
 log = configure_logging(snakemake)  # noqa: F821
 ids = write_sample(snakemake.output[0])  # noqa: F821

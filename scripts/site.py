@@ -5,7 +5,7 @@ from pathlib import Path
 from _helpers import configure_logging
 
 from motiondb.privacy import load_gate
-from motiondb.site import build_site
+from motiondb.web.site import build_site
 
 log = configure_logging(snakemake)  # noqa: F821
 params, output = snakemake.params, snakemake.output  # noqa: F821

@@ -6,10 +6,10 @@ import json
 
 from _helpers import configure_logging
 
-from motiondb import tables
-from motiondb.catalog import build_tables
-from motiondb.dataset import load_dataset_info
-from motiondb.io import write_atomic
+from motiondb.db import tables
+from motiondb.db.catalog import build_tables
+from motiondb.files import write_atomic
+from motiondb.raw.dataset import load_dataset_info
 from motiondb.stage import STAGES
 from motiondb.taxonomy import load_tree
 

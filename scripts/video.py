@@ -7,11 +7,12 @@ from pathlib import Path
 import cv2
 from _helpers import configure_logging, motion_stage, public_roots
 
-from motiondb import anonymise, tables
+from motiondb.db import tables
 from motiondb.errors import MotionDBError
-from motiondb.io import sha256
+from motiondb.files import sha256
+from motiondb.media import anonymise
+from motiondb.media.publish import WebSettings, motion_videos, video_status
 from motiondb.stage import StageStatus, public_message, write_status
-from motiondb.webvideo import WebSettings, motion_videos, video_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821

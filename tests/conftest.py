@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from motiondb.paths import SHARED_DATA
+from motiondb.resources import SHARED_DATA
 
 
 @pytest.fixture(scope="session")
@@ -24,7 +24,7 @@ def snakemake(*args: str, cwd: Path | None = None,
               env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     """Run the project's workflow with extra arguments (and extra environment variables);
     returns the finished process."""
-    from motiondb.paths import PROJECT_ROOT
+    from motiondb.resources import PROJECT_ROOT
 
     command = [str(Path(sys.executable).parent / "snakemake"), *args]
     return subprocess.run(command, cwd=cwd or PROJECT_ROOT, capture_output=True, text=True,

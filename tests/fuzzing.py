@@ -53,7 +53,7 @@ FAILURES = OUTCOMES[2:]
 TIMEOUT_S = 10.0
 MEMORY_MB = 3072
 """Address-space limit of a worker; importing numpy, pandas and pyarrow takes about 1.1 GB."""
-READER = "motiondb.c3d:parse_c3d"
+READER = "motiondb.formats.c3d:parse_c3d"
 """The function fuzzed, ``module:name``, called as ``parse(data, path)``."""
 
 Op = dict[str, Any]
@@ -663,7 +663,7 @@ def writer_source() -> bytes:
     marker, a gap, an EMG channel, a type-2 force plate, two events (Intel, float storage)."""
     import numpy as np
 
-    from motiondb.c3d_writer import AnalogChannel, ForcePlate, c3d_bytes
+    from motiondb.formats.c3d_writer import AnalogChannel, ForcePlate, c3d_bytes
 
     n, ratio, rate = 12, 5, 100.0
     t = np.arange(n)[:, None] / rate
@@ -713,7 +713,8 @@ def _clean(text: str) -> bool:
 
 
 def recording_problems(recording: Any) -> list[str]:
-    """What is inconsistent in a loaded :class:`~motiondb.c3d.C3DRecording` (empty when sane)."""
+    """What is inconsistent in a loaded :class:`~motiondb.formats.c3d.C3DRecording` (empty when
+    sane)."""
     import numpy as np
 
     n_frames, n_labels = recording.n_frames, len(recording.labels)
@@ -763,7 +764,7 @@ def classify(
     """Read ``data`` as the file ``path`` with ``parse`` and render the ``inspect`` summary
     (JSON and text); returns ``outcome`` (of :data:`OUTCOMES`), ``site`` and ``message`` (the
     error, or the warnings of a loaded file joined by `` | ``)."""
-    from motiondb.commands.inspect import format_summary, inspect_summary
+    from motiondb.commands.inspection import format_summary, inspect_summary
     from motiondb.errors import InputError
 
     try:
@@ -806,7 +807,7 @@ def _worker() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     import importlib
 
-    from motiondb.commands.inspect import marker_set_labels
+    from motiondb.commands.inspection import marker_set_labels
 
     module, name = setup["reader"].split(":")
     parse = getattr(importlib.import_module(module), name)

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from motiondb.c3d import read_c3d
-from motiondb.c3d_writer import write_c3d
-from motiondb.paths import PROJECT_ROOT
-from motiondb.sample import SUBJECTS, write_scale_sample
+from motiondb.formats.c3d import read_c3d
+from motiondb.formats.c3d_writer import write_c3d
+from motiondb.resources import PROJECT_ROOT
+from motiondb.sample.writer import SUBJECTS, write_scale_sample
 
 FAILED = {"walk_00001": "ingest", "walk_00002": "reconstruct", "walk_00003": "ingest"}
 """The motions of the hostile lab that fail, and the stage they fail in."""
@@ -96,7 +96,7 @@ def wait_for(condition: Callable[[], bool], seconds: float = 300.0) -> None:
 
 def published(results: Path) -> dict[str, bytes]:
     """The bytes of every published output of a results folder (the index aside: its bytes
-    differ between builds, compare :func:`motiondb.index.contents`), by relative path."""
+    differ between builds, compare :func:`motiondb.db.index.contents`), by relative path."""
     files = [*(results / "tables").glob("*.parquet"), *(results / "site").rglob("*"),
              *(results / "motions").glob("*/motion.xml"), *(results / "reports").glob("*")]
     return {p.relative_to(results).as_posix(): p.read_bytes() for p in files if p.is_file()}

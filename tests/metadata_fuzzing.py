@@ -587,7 +587,7 @@ def _crash_site(exc: BaseException) -> str:
 def _escapes(motions: Sequence[Any], objects: Sequence[Any], planned: Sequence[Path],
              root: Path) -> list[str]:
     """What the loader accepted that it must not (see the module docstring)."""
-    from motiondb.dataset import VISIBILITY_ORDER
+    from motiondb.raw.dataset import VISIBILITY_ORDER
 
     real_root = Path(os.path.realpath(root))
     private_area = Path(os.path.realpath(root / "subjects"))
@@ -619,7 +619,7 @@ def _escapes(motions: Sequence[Any], objects: Sequence[Any], planned: Sequence[P
 
 @cache
 def _options() -> dict[str, Any]:
-    from motiondb.model import load_marker_sets
+    from motiondb.body.model import load_marker_sets
     from motiondb.taxonomy import load_tree
 
     return {"resolve_tag": load_tree().resolve, "marker_sets": tuple(load_marker_sets())}
@@ -628,8 +628,8 @@ def _options() -> dict[str, Any]:
 def _load_everything(root: Path) -> tuple[list[str], list[Any], list[Any], list[Path], list[str]]:
     """The loader's whole surface on `root`: problem messages, accepted motions and objects,
     planning inputs, and what the single loaders accepted that load_dataset did not list."""
-    from motiondb import dataset as d
     from motiondb.errors import InputError
+    from motiondb.raw import dataset as d
 
     messages: list[str] = []
     motions: dict[str, Any] = {}

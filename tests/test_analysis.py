@@ -12,13 +12,15 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from motiondb import analysis, sample, tables
-from motiondb.analysis_tables import analyse_motion, mmm_configurations
-from motiondb.kinematics import build
-from motiondb.mmmxml import read_mmm
-from motiondb.model import ROOT_JOINTS, load_model, scale
+from motiondb.analysis import mechanics
+from motiondb.analysis.analyse import analyse_motion, mmm_configurations
+from motiondb.body.kinematics import build
+from motiondb.body.model import ROOT_JOINTS, load_model, scale
+from motiondb.db import tables
+from motiondb.formats.mmm import read_mmm
+from motiondb.sample import writer
 
-RATE = sample.RATE_HZ
+RATE = writer.RATE_HZ
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +40,7 @@ def test_eq1_matches_pinocchio_centroidal_momentum(kin) -> None:
     data = kin.new_data()
     for _ in range(20):
         q, v = _random_state(kin, rng)
-        com, com_velocity, momentum = analysis.body_momentum(kin, q, v)
+        com, com_velocity, momentum = mechanics.body_momentum(kin, q, v)
         hg = pin.computeCentroidalMomentum(kin.model, data, q, v)
         assert np.allclose(com, data.com[0], atol=1e-12)
         assert np.allclose(com_velocity, hg.linear / kin.body.mass, atol=1e-10)
@@ -71,14 +73,14 @@ def test_eq1_matches_finite_differences_of_segment_poses(kin) -> None:
     for p, a, b, i in zip(now, before, after, joints, strict=True):
         omega = pin.log3(b.rotation @ a.rotation.T) / (2 * h)
         expected += p.rotation @ model.inertias[i].inertia @ p.rotation.T @ omega
-    assert np.allclose(analysis.body_momentum(kin, q0, v)[2], expected, rtol=1e-5, atol=1e-6)
+    assert np.allclose(mechanics.body_momentum(kin, q0, v)[2], expected, rtol=1e-5, atol=1e-6)
 
 
 def test_smoothed_derivative_exact_for_quadratics_and_respects_gaps() -> None:
     t = np.arange(50) / RATE
     values = np.stack([3.0 * t**2 - t, np.sin(0 * t) + 2.0], axis=1)
     values[20:23] = np.nan
-    derivative = analysis.smoothed_derivative(values, RATE)
+    derivative = mechanics.smoothed_derivative(values, RATE)
     fitted = np.isfinite(values).all(axis=1)
     assert np.isnan(derivative[~fitted]).all()
     assert np.allclose(derivative[fitted, 0], 6.0 * t[fitted] - 1.0, atol=1e-9)
@@ -89,39 +91,39 @@ def test_joint_velocities_unwrap_the_root_yaw() -> None:
     t = np.arange(40) / RATE
     q = np.zeros((t.size, 7))
     q[:, 3] = np.angle(np.exp(1j * (3.0 + 2.0 * t)))  # yaw crossing ±π
-    assert np.allclose(analysis.joint_velocities(q, RATE)[:, 3], 2.0, atol=1e-9)
+    assert np.allclose(mechanics.joint_velocities(q, RATE)[:, 3], 2.0, atol=1e-9)
 
 
 def test_polygon_margin_and_hull() -> None:
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [1, 0]], dtype=float)
-    hull = analysis.convex_hull(square)
+    hull = mechanics.convex_hull(square)
     assert len(hull) == 4
-    assert analysis.polygon_margin(np.array([0.5, 0.5]), hull) == pytest.approx(0.5)
-    assert analysis.polygon_margin(np.array([0.9, 0.5]), hull) == pytest.approx(0.1)
-    assert analysis.polygon_margin(np.array([2.0, 0.5]), hull) == pytest.approx(-1.0)
-    assert analysis.polygon_margin(np.array([0.0, 1.0]), hull[:2]) < 0
-    assert np.isnan(analysis.polygon_margin(np.zeros(2), np.zeros((0, 2))))
+    assert mechanics.polygon_margin(np.array([0.5, 0.5]), hull) == pytest.approx(0.5)
+    assert mechanics.polygon_margin(np.array([0.9, 0.5]), hull) == pytest.approx(0.1)
+    assert mechanics.polygon_margin(np.array([2.0, 0.5]), hull) == pytest.approx(-1.0)
+    assert mechanics.polygon_margin(np.array([0.0, 1.0]), hull[:2]) < 0
+    assert np.isnan(mechanics.polygon_margin(np.zeros(2), np.zeros((0, 2))))
 
 
 def test_box_distance_and_floor() -> None:
     n = 2
-    box = analysis.Box(
+    box = mechanics.Box(
         "step", np.array([0.0, 0.0, 0.1]), np.array([0.5, 0.5, 0.1]),
         np.repeat(np.eye(3)[None], n, 0), np.array([[0.0, 2.0, 0.0], [np.nan] * 3]),
     )
     points = np.array([[[0.0, 2.0, 0.21], [0.0, 0.0, 0.05], [0.0, 2.0, 0.1]]] * n)
-    distance, surface = analysis.surface_distance(points, [box])
+    distance, surface = mechanics.surface_distance(points, [box])
     assert distance[0] == pytest.approx([0.01, 0.05, 0.0])
     assert surface[0].tolist() == ["step", "floor", "step"]
     assert surface[1].tolist() == ["floor"] * 3  # the box is not tracked in frame 1
 
 
-def _truth_take(index: int) -> sample.Take:
-    make, _ = sample._motions()[index]
+def _truth_take(index: int) -> writer.Take:
+    make, _ = writer._motions()[index]
     return make()
 
 
-def _motion_tables(take: sample.Take) -> dict[str, pa.Table]:
+def _motion_tables(take: writer.Take) -> dict[str, pa.Table]:
     """root_poses / joint_angles tables of a synthetic take's true configurations."""
     roots, joints = [], []
     for subject in take.subjects:
@@ -144,7 +146,7 @@ def _motion_tables(take: sample.Take) -> dict[str, pa.Table]:
             "object_poses": tables.empty("object_poses")}
 
 
-def _analyse(take: sample.Take) -> dict[str, pa.Table]:
+def _analyse(take: writer.Take) -> dict[str, pa.Table]:
     n = len(take.subjects[0].synthesis.times)
     summary = {"status": "ok", "rate_hz": RATE, "n_frames": n}
     models = {s.subject: s.kin.body for s in take.subjects}
@@ -153,18 +155,18 @@ def _analyse(take: sample.Take) -> dict[str, pa.Table]:
 
 
 @pytest.fixture(scope="module")
-def walk() -> tuple[sample.Take, dict[str, pa.Table]]:
+def walk() -> tuple[writer.Take, dict[str, pa.Table]]:
     take = _truth_take(0)  # walk_slow
     return take, _analyse(take)
 
 
 @pytest.fixture(scope="module")
-def run() -> tuple[sample.Take, dict[str, pa.Table]]:
+def run() -> tuple[writer.Take, dict[str, pa.Table]]:
     take = _truth_take(5)  # run_forward: flight phases
     return take, _analyse(take)
 
 
-def _foot_rates(take: sample.Take, contacts: pa.Table) -> tuple[float, float]:
+def _foot_rates(take: writer.Take, contacts: pa.Table) -> tuple[float, float]:
     """(missed, wrong): true contact frames not detected over true contact frames, and
     detected contacts that are not true over detected ones."""
     table = contacts.to_pandas()
@@ -214,7 +216,7 @@ def test_double_support_query_on_written_tables(walk, tmp_path: Path) -> None:
     assert rows == ([("walk_slow",)] if len(long) else [])
     contacts = walk[0].subjects[0].synthesis.contacts
     both = contacts["l"] & contacts["r"]
-    assert len(long) == sum(stop - start > 0.3 * RATE for start, stop in analysis._runs(both))
+    assert len(long) == sum(stop - start > 0.3 * RATE for start, stop in mechanics._runs(both))
 
 
 def test_com_inside_support_polygon_in_quiet_standing() -> None:
@@ -270,7 +272,7 @@ def test_against_mmmtools_stored_com_and_angular_momentum(shared_data: Path) -> 
     kin = build(scale(load_model(), motion.height_m, motion.mass_kg))
     q = mmm_configurations(motion, kin)
     rate = 1.0 / np.diff(motion.pose_times_s).mean()
-    dyn = analysis.dynamics(kin, q, analysis.joint_velocities(q, rate))
+    dyn = mechanics.dynamics(kin, q, mechanics.joint_velocities(q, rate))
     difference = dyn.com_m - motion.com_m
     assert np.abs(difference[:, :2].mean(axis=0)).max() < 0.005
     assert 0.045 < difference[:, 2].mean() < 0.060  # ours higher: see README

@@ -14,9 +14,9 @@ import pytest
 import yaml
 from PIL import Image
 
-from motiondb import anonymise, webvideo
 from motiondb.errors import InputError
-from motiondb.io import sha256
+from motiondb.files import sha256
+from motiondb.media import anonymise, publish
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
 FACES = Path(__file__).parent / "data" / "reference_video_faces.yaml"
@@ -29,13 +29,13 @@ def detector() -> anonymise.FaceDetector:
 
 
 @pytest.fixture(scope="module")
-def processed(shared_data, detector, tmp_path_factory) -> dict[str, tuple[Path, webvideo.WebVideo]]:
+def processed(shared_data, detector, tmp_path_factory) -> dict[str, tuple[Path, publish.WebVideo]]:
     """The first FRAMES frames of both reference videos, anonymised and transcoded."""
     out = {}
     for path in sorted((shared_data / "video").glob("*.mp4")):
         folder = tmp_path_factory.mktemp(path.stem)
-        out[path.stem] = (folder, webvideo.process_video(
-            path, folder, path.stem, True, detector, webvideo.WebSettings(), max_frames=FRAMES))
+        out[path.stem] = (folder, publish.process_video(
+            path, folder, path.stem, True, detector, publish.WebSettings(), max_frames=FRAMES))
     return out
 
 
@@ -140,7 +140,7 @@ def test_faces_found_and_blurred_against_hand_marked_boxes(shared_data, detector
     covered: dict[str, list[float]] = {"subject": [], "bystander": []}
     detected: dict[str, list[bool]] = {"subject": [], "bystander": []}
     for name, people in truth.items():
-        frames = webvideo.frames_rgb(shared_data / "video" / name, None)
+        frames = publish.frames_rgb(shared_data / "video" / name, None)
         faces = anonymise.find_faces(itertools.islice(frames, 100), detector)
         for who, boxes in people.items():
             for frame, box in boxes.items():
@@ -277,8 +277,8 @@ def test_transcode_is_deterministic(shared_data, detector, tmp_path):
     source = shared_data / "video" / "pose2sim_single_cam01.mp4"
     runs = []
     for run in ("a", "b"):
-        webvideo.process_video(source, tmp_path / run, "cam01", True, detector,
-                               webvideo.WebSettings(max_size_px=640), max_frames=8)
+        publish.process_video(source, tmp_path / run, "cam01", True, detector,
+                               publish.WebSettings(max_size_px=640), max_frames=8)
         runs.append({p.relative_to(tmp_path / run): p.read_bytes()
                      for p in sorted((tmp_path / run).rglob("*")) if p.is_file()})
     assert len(runs[0]) == 4 and runs[0] == runs[1]

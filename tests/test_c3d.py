@@ -14,7 +14,11 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
-from motiondb.c3d import (
+from motiondb.body.model import load_marker_sets
+from motiondb.cli import main
+from motiondb.commands.inspection import marker_set_labels
+from motiondb.errors import InputError
+from motiondb.formats.c3d import (
     COP_MIN_FORCE_N,
     MARKERS_SCHEMA,
     C3DRecording,
@@ -28,11 +32,7 @@ from motiondb.c3d import (
     split_subjects,
     unique_labels,
 )
-from motiondb.cli import main
-from motiondb.commands.inspect import marker_set_labels
-from motiondb.errors import InputError
-from motiondb.model import load_marker_sets
-from motiondb.paths import SHARED_DATA
+from motiondb.resources import SHARED_DATA
 
 ROBUSTNESS = SHARED_DATA / "c3d" / "robustness"
 ROBUSTNESS_FILES = sorted(ROBUSTNESS.glob("*.c3d")) if ROBUSTNESS.is_dir() else []
@@ -51,7 +51,7 @@ REJECTED = {
 _WORKER = """
 import json, sys
 import numpy as np
-from motiondb.c3d import read_c3d
+from motiondb.formats.c3d import read_c3d
 from motiondb.errors import InputError
 for path in sys.argv[1:]:
     try:
@@ -472,7 +472,7 @@ def test_detect_marker_set_is_a_pure_overlap_choice() -> None:
 def test_marker_set_labels_without_the_model_module(monkeypatch: pytest.MonkeyPatch) -> None:
     expected = {name: s.labels for name, s in load_marker_sets().items()}
     assert marker_set_labels() == expected
-    monkeypatch.setitem(sys.modules, "motiondb.model", None)  # import now raises ImportError
+    monkeypatch.setitem(sys.modules, "motiondb.body.model", None)  # import now raises ImportError
     assert marker_set_labels() == expected
 
 

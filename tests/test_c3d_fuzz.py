@@ -28,8 +28,8 @@ from fuzzing import (
     writer_source,
 )
 
-from motiondb.c3d import parse_c3d
 from motiondb.cli import main
+from motiondb.formats.c3d import parse_c3d
 
 SEED = 14
 FINDINGS = sorted((Path(__file__).parent / "data" / "fuzz").glob("*.json"))
@@ -98,7 +98,7 @@ def _recipes(shared: Path | None) -> list[tuple[str, dict]]:
 @pytest.fixture(scope="module")
 def finding_results(written: Path) -> dict[str, list[tuple[dict, Result]]]:
     """Every runnable recipe read by the fuzzing workers, by finding."""
-    from motiondb.paths import SHARED_DATA
+    from motiondb.resources import SHARED_DATA
 
     shared = SHARED_DATA if SHARED_DATA.is_dir() else None
     recipes = _recipes(shared)
@@ -172,7 +172,7 @@ def test_many_repeated_labels_are_suffixed_in_linear_time() -> None:
     """unique_labels tried every suffix from _2 for each repeat: 30,000 identical labels took
     minutes (a crafted file with LABELS2, LABELS3, … would hang ingestion)."""
     code = (
-        "from motiondb.c3d import unique_labels\n"
+        "from motiondb.formats.c3d import unique_labels\n"
         "labels, repeated = unique_labels(['X'] * 30000 + ['X_2'])\n"
         "assert labels[:3] == ('X', 'X_2', 'X_3') and labels[-1] == 'X_2_2', labels[-1]\n"
         "assert len(set(labels)) == 30001 and repeated == ('X', 'X_2')\n"

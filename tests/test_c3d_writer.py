@@ -15,7 +15,8 @@ import ezc3d
 import numpy as np
 import pytest
 
-from motiondb.c3d_writer import (
+from motiondb.errors import InputError
+from motiondb.formats.c3d_writer import (
     AnalogChannel,
     ForcePlate,
     c3d_bytes,
@@ -23,7 +24,6 @@ from motiondb.c3d_writer import (
     plate_channels,
     write_c3d,
 )
-from motiondb.errors import InputError
 
 RATE_HZ = 100.0
 ANALOG_RATE_HZ = 1000.0
@@ -44,9 +44,9 @@ class _Event:
 def _read_c3d():
     """The project's reader, or skip while it is not importable."""
     try:
-        from motiondb.c3d import read_c3d
+        from motiondb.formats.c3d import read_c3d
     except ImportError as exc:
-        pytest.skip(f"motiondb.c3d.read_c3d not available yet: {exc}")
+        pytest.skip(f"motiondb.formats.c3d.read_c3d not available yet: {exc}")
     return read_c3d
 
 
@@ -470,7 +470,8 @@ def test_bytes_are_the_same_in_a_fresh_process(tmp_path: Path):
     inputs = tmp_path / "inputs.pickle"
     inputs.write_bytes(pickle.dumps(_polynomial_kwargs()))
     script = (
-        "import pickle, sys; from pathlib import Path; from motiondb.c3d_writer import write_c3d; "
+        "import pickle, sys; from pathlib import Path; "
+        "from motiondb.formats.c3d_writer import write_c3d; "
         "write_c3d(sys.argv[2], **pickle.loads(Path(sys.argv[1]).read_bytes()))"
     )
     child = tmp_path / "child.c3d"

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb import kinematics
-from motiondb.calibration import (
+from motiondb.body import kinematics
+from motiondb.body.calibration import (
     GROUP_TABLE,
     Calibration,
     CalibrationOptions,
@@ -18,10 +18,10 @@ from motiondb.calibration import (
     scale_groups,
     select_frames,
 )
+from motiondb.body.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model, scale
 from motiondb.errors import MotionDBError
-from motiondb.ik import IKOptions, Solver
-from motiondb.mmmxml import read_mmm
-from motiondb.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model, scale
+from motiondb.formats.mmm import read_mmm
+from motiondb.recon.ik import IKOptions, Solver
 
 HEIGHT_M, MASS_KG = 1.75, 72.0
 TRUE_SCALES = {"thigh": 1.08, "shank": 0.94, "upper_arm": 1.05}

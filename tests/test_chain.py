@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motiondb.chain import Chain, lm_solve
+from motiondb.body.chain import Chain, lm_solve
+from motiondb.body.kinematics import Kinematics, build, marker_jacobian, marker_positions
+from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.errors import MotionDBError
-from motiondb.kinematics import Kinematics, build, marker_jacobian, marker_positions
-from motiondb.model import load_marker_sets, load_model, scale
 
 
 @pytest.fixture(scope="module")

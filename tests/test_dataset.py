@@ -14,7 +14,8 @@ from typing import Any
 import pytest
 import yaml
 
-from motiondb.dataset import (
+from motiondb.errors import InputError
+from motiondb.raw.dataset import (
     ANTHROPOMETRIC_NAMES,
     DatasetError,
     FileKind,
@@ -27,8 +28,7 @@ from motiondb.dataset import (
     load_subject,
     validate_dataset,
 )
-from motiondb.errors import InputError
-from motiondb.paths import SCHEMA_DIR
+from motiondb.resources import SCHEMA_DIR
 
 FILES: dict[str, str] = {
     "dataset.yaml": """\

@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 import yaml
 
+from motiondb.body.markersets import dataset_marker_sets, known_ids, resolve
+from motiondb.body.model import load_marker_sets
 from motiondb.commands import validate
-from motiondb.dataset import DatasetError, load_motion, load_object, load_subject
-from motiondb.ik import IKOptions
-from motiondb.ingest import ingest_motion
-from motiondb.markersets import dataset_marker_sets, known_ids, resolve
-from motiondb.model import load_marker_sets
-from motiondb.reconstruct import reconstruct_from_raw
-from motiondb.sample import write_scale_sample
+from motiondb.raw.dataset import DatasetError, load_motion, load_object, load_subject
+from motiondb.raw.ingest import ingest_motion
+from motiondb.recon.ik import IKOptions
+from motiondb.recon.reconstruct import reconstruct_from_raw
+from motiondb.sample.writer import write_scale_sample
 from motiondb.taxonomy import load_tree
 
 # OpenSim's gait markers (walking2.c3d): anatomical ones at the model's landmarks (shifted

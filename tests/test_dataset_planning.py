@@ -12,7 +12,7 @@ import pytest
 import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
-from motiondb.dataset import (
+from motiondb.raw.dataset import (
     DatasetError,
     definition_files,
     layout_problems,
@@ -21,7 +21,7 @@ from motiondb.dataset import (
     motion_source,
     planned_inputs,
 )
-from motiondb.paths import PROJECT_ROOT, SCHEMA_DIR
+from motiondb.resources import PROJECT_ROOT, SCHEMA_DIR
 
 
 @pytest.fixture

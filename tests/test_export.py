@@ -12,10 +12,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motiondb.kinematics import build, center_of_mass, marker_positions
-from motiondb.model import load_marker_sets, load_model, scale
-from motiondb.osim import to_osim
-from motiondb.urdf import to_urdf
+from motiondb.body.kinematics import build, center_of_mass, marker_positions
+from motiondb.body.model import load_marker_sets, load_model, scale
+from motiondb.formats.osim import to_osim
+from motiondb.formats.urdf import to_urdf
 
 BODY = scale(load_model(), 1.75, 70.0)
 MARKERS = load_marker_sets()["kit"]

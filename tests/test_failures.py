@@ -28,13 +28,13 @@ from lab import (
     workflow_command,
 )
 
-from motiondb import index
+from motiondb.db import index
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
-from motiondb.release import build_release
-from motiondb.sample import SUBJECTS
-from motiondb.site import build_site
+from motiondb.release.archive import build_release
+from motiondb.sample.writer import SUBJECTS
 from motiondb.stage import StageTimeout, guarded, public_message, time_limit
 from motiondb.taxonomy import load_tree
+from motiondb.web.site import build_site
 from motiondb.workflow import coerce_config
 
 

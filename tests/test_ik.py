@@ -9,13 +9,14 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from motiondb import c3d, synthetic
+from motiondb.body.kinematics import build, marker_positions
+from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.errors import MotionDBError
-from motiondb.ik import IKOptions, Solver, rigid_fit
-from motiondb.kinematics import build, marker_positions
-from motiondb.mmmxml import read_mmm
-from motiondb.model import load_marker_sets, load_model, scale
-from motiondb.sample import subject_kinematics
+from motiondb.formats import c3d
+from motiondb.formats.mmm import read_mmm
+from motiondb.recon.ik import IKOptions, Solver, rigid_fit
+from motiondb.sample import synthetic
+from motiondb.sample.writer import subject_kinematics
 
 
 def _truth(raw: Path, motion: str, subject: str) -> np.ndarray:
@@ -181,7 +182,7 @@ def test_fit_command_on_c3d_and_mmm_xml(sample_dataset: Path, tmp_path: Path, ca
 
 
 def test_subject_calibration_switch_in_reconstruction(sample_dataset: Path) -> None:
-    from motiondb.reconstruct import calibration_table, fit_subject
+    from motiondb.recon.reconstruct import calibration_table, fit_subject
 
     recording = c3d.read_c3d(sample_dataset / "motions" / "walk_slow" / "walk_slow.c3d")
     kin = subject_kinematics("s01")

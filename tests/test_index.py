@@ -19,9 +19,9 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from motiondb import index, tables
+from motiondb.db import index, tables
+from motiondb.db.query import motion_ids, search
 from motiondb.errors import InputError
-from motiondb.query import motion_ids, search
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 
 NAN = math.nan
@@ -252,8 +252,8 @@ def test_opens_read_only_in_two_processes_at_once(built: Path, tmp_path: Path) -
     script = textwrap.dedent("""
         import sys, time
         from pathlib import Path
-        from motiondb import index
-        from motiondb.query import motion_ids
+        from motiondb.db import index
+        from motiondb.db.query import motion_ids
         con = index.connect(sys.argv[1])
         Path(sys.argv[2]).touch()
         deadline = time.monotonic() + 60
@@ -404,8 +404,8 @@ def test_build_removes_the_files_of_killed_builds_only(tmp_path: Path) -> None:
 READER = """
 import sys
 from pathlib import Path
-from motiondb import index
-from motiondb.query import motion_ids
+from motiondb.db import index
+from motiondb.db.query import motion_ids
 db, log, stop = sys.argv[1:]
 with open(log, "a") as out:
     while not Path(stop).exists():
@@ -421,7 +421,7 @@ with open(log, "a") as out:
 
 BUILDER = """
 import json, sys
-from motiondb.index import build_index
+from motiondb.db.index import build_index
 from motiondb.taxonomy import load_tree
 build_index(json.loads(sys.argv[1]), load_tree(), sys.argv[2])
 """

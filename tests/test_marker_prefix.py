@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb.c3d import C3DRecording, parse_c3d, read_c3d
-from motiondb.c3d_writer import c3d_bytes
 from motiondb.cli import main
-from motiondb.commands.inspect import marker_set_labels
-from motiondb.dataset import MotionFile, MotionSpec, MotionSubject
+from motiondb.commands.inspection import marker_set_labels
 from motiondb.errors import InputError
-from motiondb.ingest import assign_markers
+from motiondb.formats.c3d import C3DRecording, parse_c3d, read_c3d
+from motiondb.formats.c3d_writer import c3d_bytes
+from motiondb.raw.dataset import MotionFile, MotionSpec, MotionSubject
+from motiondb.raw.ingest import assign_markers
 
 MARKER_SETS = marker_set_labels()
 CMU = MARKER_SETS["cmu"]

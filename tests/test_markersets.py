@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb import c3d
-from motiondb.ik import Solver
-from motiondb.kinematics import build, marker_positions
-from motiondb.model import load_marker_sets, load_model, scale
+from motiondb.body.kinematics import build, marker_positions
+from motiondb.body.model import load_marker_sets, load_model, scale
+from motiondb.formats import c3d
+from motiondb.recon.ik import Solver
 
 SETS = load_marker_sets()
 # Recording → (marker set, label prefix, height m). Test.vsk gives 1.679 m for the Vicon subject;

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb import mmmxml
 from motiondb.errors import InputError
-from motiondb.mmmxml import MMMMotion, mmm_to_string, parse_mmm, read_mmm, write_mmm
+from motiondb.formats import mmm
+from motiondb.formats.mmm import MMMMotion, mmm_to_string, parse_mmm, read_mmm, write_mmm
 
 CUT = "kit-bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03.xml"
 POUR = "kit-bimanual/Pour_files_motions_2967_Pour1_cs_ms_0_20l_04.xml"
@@ -280,7 +280,7 @@ def test_naive_unit_conversion_would_not_be_exact() -> None:
     values = rng.uniform(-2.0, 2.0, 2000)
     naive = np.array([float(repr(v * 1000.0)) * 1e-3 for v in values.tolist()])
     assert (naive != values).sum() > 10
-    exact = np.array([mmmxml._mm_to_m(mmmxml._format_mm(v)) for v in values.tolist()])
+    exact = np.array([mmm._mm_to_m(mmm._format_mm(v)) for v in values.tolist()])
     np.testing.assert_array_equal(exact, values)
 
 
@@ -671,7 +671,7 @@ def test_create_checks_and_merges() -> None:
 
 
 def test_docstring_examples() -> None:
-    assert doctest.testmod(mmmxml, raise_on_error=False).failed == 0
+    assert doctest.testmod(mmm, raise_on_error=False).failed == 0
 
 
 def test_fields_listed() -> None:

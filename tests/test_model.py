@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb.errors import ModelError
-from motiondb.kinematics import (
+from motiondb.body.kinematics import (
     build,
     center_of_mass,
     marker_jacobian,
@@ -18,8 +17,9 @@ from motiondb.kinematics import (
     root_rotation,
     segment_poses,
 )
-from motiondb.mmmxml import read_mmm
-from motiondb.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.body.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.errors import ModelError
+from motiondb.formats.mmm import read_mmm
 
 MODEL = load_model()
 

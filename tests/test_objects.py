@@ -10,11 +10,11 @@ import pytest
 import yaml
 from scipy.spatial.transform import Rotation
 
-from motiondb import c3d
 from motiondb.cli import main
 from motiondb.errors import MotionDBError
-from motiondb.mmmxml import read_mmm
-from motiondb.objects import (
+from motiondb.formats import c3d
+from motiondb.formats.mmm import read_mmm
+from motiondb.recon.objects import (
     OUTLIER_M,
     estimate_layout,
     fit_object,

@@ -14,16 +14,16 @@ import pytest
 import yaml
 
 from motiondb import privacy
-from motiondb.c3d import read_c3d
-from motiondb.c3d_writer import write_c3d
-from motiondb.dataset import load_object, load_subject
-from motiondb.ingest import ingest_motion
-from motiondb.model import load_marker_sets
+from motiondb.body.model import load_marker_sets
+from motiondb.db.tables import TABLES, to_arrow
+from motiondb.formats.c3d import read_c3d
+from motiondb.formats.c3d_writer import write_c3d
 from motiondb.privacy import Gate, private_values, private_values_of
-from motiondb.sample import write_scale_sample
-from motiondb.site import environment
-from motiondb.tables import TABLES, to_arrow
+from motiondb.raw.dataset import load_object, load_subject
+from motiondb.raw.ingest import ingest_motion
+from motiondb.sample.writer import write_scale_sample
 from motiondb.taxonomy import load_tree
+from motiondb.web.site import environment
 
 PRIVATE = {
     "name": "Łukasz Öztürk-Élan",

@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 
 from motiondb.cli import build_parser
-from motiondb.paths import PROJECT_ROOT
+from motiondb.resources import PROJECT_ROOT
 
 CONDA_NAMES = {"pin": "pinocchio", "duckdb": "python-duckdb", "opencv-python-headless": "opencv"}
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from motiondb import index
 from motiondb.cli import main
-from motiondb.query import (
+from motiondb.db import index
+from motiondb.db.query import (
     PAGE_BITS,
     And,
     Facet,

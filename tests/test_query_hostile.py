@@ -1,6 +1,6 @@
 """Hostile queries: each one gives the motions of an independent evaluation (Python sets over
 the tables) or a clean QueryError marking a place in it, in Python and in the site's query.js
-alike, within the limits of motiondb.query; none changes the index."""
+alike, within the limits of motiondb.db.query; none changes the index."""
 
 from __future__ import annotations
 
@@ -18,10 +18,10 @@ from pathlib import Path
 import pytest
 from test_index import DATA, write_tables
 
-from motiondb import index
 from motiondb.cli import main
-from motiondb.paths import PROJECT_ROOT
-from motiondb.query import MAX_DEPTH, MAX_FACETS, MAX_QUERY_LENGTH, QueryError, search
+from motiondb.db import index
+from motiondb.db.query import MAX_DEPTH, MAX_FACETS, MAX_QUERY_LENGTH, QueryError, search
+from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 
 TREE = load_tree()
@@ -256,7 +256,7 @@ def _none_if_nan(value: float | None) -> float | None:
 
 
 def _site_index() -> dict:
-    """The hostile data in the shape of motiondb.site_index.search_index."""
+    """The hostile data in the shape of motiondb.web.records.search_index."""
     position = {node.id: n for n, node in enumerate(TREE.nodes)}
     data = HOSTILE_DATA
 

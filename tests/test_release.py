@@ -27,9 +27,10 @@ import yaml
 from conftest import snakemake
 
 from motiondb import cli
+from motiondb.db.tables import TABLES, to_arrow, write_table
 from motiondb.errors import InputError
 from motiondb.privacy import PrivacyError, load_gate
-from motiondb.release import (
+from motiondb.release.archive import (
     MB,
     archive_bound,
     build_release,
@@ -42,8 +43,7 @@ from motiondb.release import (
     release_date,
     write_archive,
 )
-from motiondb.tables import TABLES, to_arrow, write_table
-from motiondb.verify import safe_extract, verify_path, verify_tree
+from motiondb.release.verify import safe_extract, verify_path, verify_tree
 
 RELEASE_DATE = "2021-06-01"
 

@@ -10,11 +10,13 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from motiondb import c3d, synthetic, video
-from motiondb.dataset import load_dataset
-from motiondb.kinematics import segment_poses
-from motiondb.model import load_marker_sets
-from motiondb.sample import OBJECTS, SUBJECTS, subject_kinematics, write_sample
+from motiondb.body.kinematics import segment_poses
+from motiondb.body.model import load_marker_sets
+from motiondb.formats import c3d
+from motiondb.media import video
+from motiondb.raw.dataset import load_dataset
+from motiondb.sample import synthetic
+from motiondb.sample.writer import OBJECTS, SUBJECTS, subject_kinematics, write_sample
 from motiondb.taxonomy import load_tree
 
 

@@ -8,12 +8,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from motiondb.dataset import load_object, load_subject
+from motiondb.body.model import load_marker_sets
 from motiondb.errors import InputError
-from motiondb.ingest import ingest_motion, resample_to_frames
-from motiondb.mmmxml import MMMMotion, SensorStream, mmm_to_string, parse_mmm
-from motiondb.model import load_marker_sets
-from motiondb.reconstruct import sensor_streams
+from motiondb.formats.mmm import MMMMotion, SensorStream, mmm_to_string, parse_mmm
+from motiondb.raw.dataset import load_object, load_subject
+from motiondb.raw.ingest import ingest_motion, resample_to_frames
+from motiondb.recon.reconstruct import sensor_streams
 from motiondb.taxonomy import load_tree
 
 
@@ -118,7 +118,7 @@ def test_bad_streams_are_refused() -> None:
 
 
 def test_workflow_puts_streams_into_the_motion_file(workflow_results: Path) -> None:
-    from motiondb.mmmxml import read_mmm
+    from motiondb.formats.mmm import read_mmm
 
     motions = read_mmm(workflow_results / "motions" / "push_recovery" / "motion.xml")
     kinds = {(s.kind, s.name) for s in motions[0].sensor_streams}

@@ -1,5 +1,6 @@
 """The static website built by the workflow from the bundled sample: escaping, privacy, links,
-the in-browser query evaluator against motiondb.query, player data, plots, incremental rebuilds."""
+the in-browser query evaluator against motiondb.db.query, player data, plots, incremental
+rebuilds."""
 
 from __future__ import annotations
 
@@ -17,17 +18,17 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from motiondb import tables
-from motiondb.calibration import subject_model
-from motiondb.kinematics import build, segment_poses
-from motiondb.model import load_model, scale
-from motiondb.paths import PROJECT_ROOT
-from motiondb.player import player_payload
-from motiondb.plots import Series, line_chart
-from motiondb.site import build_site
-from motiondb.site_index import load_catalog, motion_records
-from motiondb.site_queries import run_sql_examples
+from motiondb.body.calibration import subject_model
+from motiondb.body.kinematics import build, segment_poses
+from motiondb.body.model import load_model, scale
+from motiondb.db import tables
+from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
+from motiondb.web.examples import run_sql_examples
+from motiondb.web.player import player_payload
+from motiondb.web.plots import Series, line_chart
+from motiondb.web.records import load_catalog, motion_records
+from motiondb.web.site import build_site
 
 QUERIES = (
     "walk", "walk AND slow", "run OR (walk AND NOT slow)", "NOT locomotion/bipedal",
@@ -183,8 +184,8 @@ def _browser_results(site: Path, queries: tuple[str, ...]) -> list:
 
 def test_browser_queries_match_motiondb_query(site: Path, workflow_results: Path,
                                               tmp_path: Path) -> None:
-    index = pytest.importorskip("motiondb.index")
-    query = pytest.importorskip("motiondb.query")
+    index = pytest.importorskip("motiondb.db.index")
+    query = pytest.importorskip("motiondb.db.query")
     tree = load_tree()
     tables_dir = workflow_results / "tables"
     db = tmp_path / "index.duckdb"
@@ -335,7 +336,7 @@ def test_three_js_is_vendored_from_the_lock_file(site: Path) -> None:
 
 def test_long_lists_are_split_into_linked_pages(workflow_results: Path, tmp_path: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("motiondb.site.PAGE_SIZE", 4)
+    monkeypatch.setattr("motiondb.web.site.PAGE_SIZE", 4)
     out = tmp_path / "site"
     build_site(workflow_results, workflow_results / "sample", out, player=False,
                tag_queries=False)

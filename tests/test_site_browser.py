@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motiondb.paths import PROJECT_ROOT
-from motiondb.release import build_release
+from motiondb.release.archive import build_release
+from motiondb.resources import PROJECT_ROOT
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARTEFACTS = PROJECT_ROOT / "tmp" / "artefacts" / "site"

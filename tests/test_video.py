@@ -12,7 +12,7 @@ import pytest
 from PIL import Image
 
 from motiondb.errors import InputError
-from motiondb.video import (
+from motiondb.media.video import (
     Camera,
     PointGroup,
     VideoInfo,

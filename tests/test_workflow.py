@@ -11,10 +11,10 @@ import pytest
 import yaml
 from conftest import snakemake
 
-from motiondb.io import sha256
-from motiondb.mmmxml import read_mmm
-from motiondb.sample import SUBJECTS
-from motiondb.tables import TABLES
+from motiondb.db.tables import TABLES
+from motiondb.files import sha256
+from motiondb.formats.mmm import read_mmm
+from motiondb.sample.writer import SUBJECTS
 
 
 def _table(results: Path, name: str):

@@ -10,8 +10,8 @@ import pytest
 import yaml
 from conftest import snakemake
 
-from motiondb.paths import PROJECT_ROOT
-from motiondb.sample import write_scale_sample
+from motiondb.resources import PROJECT_ROOT
+from motiondb.sample.writer import write_scale_sample
 
 
 @pytest.fixture(scope="module")

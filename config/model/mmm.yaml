@@ -2,7 +2,7 @@
 #
 # Units and frames
 # - Normalised to a body height of 1 m and a body mass of 1 kg: every length below is a fraction of
-#   body height (metres at H = 1 m), every mass a fraction of body mass. `motiondb.model.scale` turns
+#   body height (metres at H = 1 m), every mass a fraction of body mass. `motiondb.body.model.scale` turns
 #   them into metres and kilograms for a subject.
 # - Model frame (MMM convention): +x to the subject's right, +y forward, +z up; neutral pose is
 #   upright standing, arms hanging, all joint angles zero, soles on the floor plane z = 0 when the
@@ -26,7 +26,7 @@
 #   male), applied to the MMM masses. The trunk radii refer to de Leva's trunk segments, whose
 #   lengths differ from MMM's joint spacing: `gyration_length` gives them (lower trunk 0.084,
 #   middle 0.124, upper 0.098 of height);
-#   the neck uses the head's radii, the clavicle a slender rod. `motiondb.model.scale` recomputes
+#   the neck uses the head's radii, the clavicle a slender rod. `motiondb.body.model.scale` recomputes
 #   I = m (r·L)² for the subject, with the parallel-axis theorem where needed.
 # - Hand mass (de Leva: hand including fingers) is lumped in the palm, foot mass in the hindfoot;
 #   phalanges, midfoot, toes and eyes carry no mass. Mass fractions sum to 1.

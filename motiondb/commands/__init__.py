@@ -10,7 +10,7 @@ from types import ModuleType
 
 from motiondb.commands import (
     fit,
-    inspect,
+    inspection,
     model,
     object,
     query,
@@ -21,5 +21,5 @@ from motiondb.commands import (
 )
 
 COMMANDS: tuple[ModuleType, ...] = (
-    fit, inspect, model, object, query, release, sample, validate, verify
+    fit, inspection, model, object, query, release, sample, validate, verify
 )

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from motiondb import c3d
+from motiondb.body.kinematics import build
+from motiondb.body.model import ROOT_JOINTS, load_marker_sets, load_model, scale
 from motiondb.errors import InputError
-from motiondb.ik import SOLVERS, IKOptions, Solver
-from motiondb.kinematics import build
-from motiondb.mmmxml import MMMMotion, read_mmm, write_mmm
-from motiondb.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.formats import c3d
+from motiondb.formats.mmm import MMMMotion, read_mmm, write_mmm
+from motiondb.recon.ik import SOLVERS, IKOptions, Solver
 
 
 def register(sub: argparse._SubParsersAction) -> None:

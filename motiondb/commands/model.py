@@ -6,12 +6,12 @@ import argparse
 import json
 from pathlib import Path
 
+from motiondb.body.kinematics import build, center_of_mass
+from motiondb.body.model import BodyModel, load_marker_sets, load_model, scale
 from motiondb.errors import ModelError
-from motiondb.io import write_atomic
-from motiondb.kinematics import build, center_of_mass
-from motiondb.model import BodyModel, load_marker_sets, load_model, scale
-from motiondb.osim import to_osim
-from motiondb.urdf import to_urdf
+from motiondb.files import write_atomic
+from motiondb.formats.osim import to_osim
+from motiondb.formats.urdf import to_urdf
 
 _EXPORTERS = {"urdf": to_urdf, "osim": to_osim}
 

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from motiondb import c3d
 from motiondb.errors import InputError
-from motiondb.objects import estimate_layout, layout_warning
+from motiondb.formats import c3d
+from motiondb.recon.objects import estimate_layout, layout_warning
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -1,4 +1,5 @@
-"""`motiondb query "…"`: search motions by tags and facets (see motiondb.query for the language)."""
+"""`motiondb query "…"`: search motions by tags and facets (see motiondb.db.query for the
+language)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from motiondb import index
+from motiondb.db import index
+from motiondb.db.query import compile_query, search
 from motiondb.errors import InputError
-from motiondb.query import compile_query, search
 from motiondb.taxonomy import load_tree
 
 

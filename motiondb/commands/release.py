@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from motiondb.release import DEFAULT_PART_MAX_MB, build_release
+from motiondb.release.archive import DEFAULT_PART_MAX_MB, build_release
 
 
 def register(sub: argparse._SubParsersAction) -> None:

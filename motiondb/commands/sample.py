@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from motiondb.sample import write_sample, write_scale_sample
+from motiondb.sample.writer import write_sample, write_scale_sample
 
 
 def register(sub: argparse._SubParsersAction) -> None:

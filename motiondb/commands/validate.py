@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from motiondb.c3d import read_c3d
-from motiondb.dataset import DatasetError, Problem, RawDataset, load_dataset, printable
+from motiondb.body.markersets import known_ids
+from motiondb.body.markersets import problems as marker_set_problems
 from motiondb.errors import InputError
-from motiondb.markersets import known_ids
-from motiondb.markersets import problems as marker_set_problems
+from motiondb.formats.c3d import read_c3d
+from motiondb.raw.dataset import DatasetError, Problem, RawDataset, load_dataset, printable
 from motiondb.taxonomy import load_tree
 
 Status = Literal["valid", "problems", "unusable"]

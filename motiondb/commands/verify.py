@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from motiondb.errors import InputError
-from motiondb.verify import safe_extract, verify_path
+from motiondb.release.verify import safe_extract, verify_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -15,7 +15,7 @@
   var MAX_QUERY_LENGTH = 100000, MAX_DEPTH = 32, MAX_FACETS = 100;
   var FORBIDDEN = /(?![\t\n\v\f\r])[\p{Cc}\p{Cf}\p{Cs}]/u;
 
-  /* motiondb.query.fold: whitespace collapsed, case folded (str.casefold through upper and lower
+  /* motiondb.db.query.fold: whitespace collapsed, case folded (str.casefold through upper and lower
    * case, final sigma as sigma). */
   function fold(text) {
     return text.split(/\s+/).filter(Boolean).join(" ").toUpperCase().toLowerCase().replace(/\u03c2/g, "\u03c3");
@@ -99,7 +99,7 @@
 
   var OPERATORS = ["<=", ">=", "<", ">", "=", ":"];
   var NUMBER = /^-?[0-9]+(\.[0-9]+)?$/;
-  /* name: [kind, scope, index field or choices] as motiondb.query.FACETS */
+  /* name: [kind, scope, index field or choices] as motiondb.db.query.FACETS */
   var FACETS = {
     sex: ["choice", "subject", ["female", "male", "other", "unknown"]],
     age: ["number", "subject", 1], height: ["number", "subject", 2], mass: ["number", "subject", 3],

@@ -3,7 +3,7 @@
 # (see ../mmm.yaml) as fractions of body height. Labels as in both files (RBAC, not RBAK; FWT/BWT
 # front and back waist; SHN shin; MT5 fifth metatarsal head). Derivation: each marker starts at
 # its anatomical counterpart of the KIT set (`source`); the offsets were then fitted with
-# motiondb.calibration (offsets only, bounded ±150 mm, regularised toward the anatomical start;
+# motiondb.body.calibration (offsets only, bounded ±150 mm, regularised toward the anatomical start;
 # segment lengths kept at the uniform height scaling) on 25 frames each of
 # HDM_bd_05-01_01_120.c3d and 135_02.c3d in shared/data/c3d/wholebody (heights estimated at
 # 1.80 m) and averaged over the two subjects.

@@ -3,7 +3,7 @@
 # Derivation: each marker starts at its anatomical counterpart of the KIT set (`source`: the
 # wrist bar markers WRA/WRB at KIT's radial/ulnar wrist markers, ELB at the lateral epicondyle
 # LAEL, TIB at the shank marker LTIP, FIN at the hand's thumb-side marker). The offsets were then
-# fitted with motiondb.calibration (offsets only, bounded ±150 mm, regularised toward the
+# fitted with motiondb.body.calibration (offsets only, bounded ±150 mm, regularised toward the
 # anatomical start; segment lengths kept at the uniform height scaling) on 25 frames each of two
 # subjects in shared/data/c3d/wholebody, and averaged: the complete tennis serve (height estimated
 # at 1.75 m) and the Vicon Nexus static trial (1.679 m, from its subject file Test.vsk).

@@ -1,0 +1,237 @@
+"""The analysis tables of one reconstructed motion: com, angular_momentum, contacts and
+support_poses (schemas in :mod:`motiondb.db.tables`, computations in
+:mod:`motiondb.analysis.mechanics`).
+
+Each subject is analysed on the model its reconstruction used (scaled to height and mass, and
+calibrated when the reconstruction was); environment objects of the motion become support
+surfaces from their meshes and reconstructed poses. A motion that failed ingestion, or frames
+that were not fitted, give empty tables or NaN rows, never an error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from motiondb.analysis import mechanics
+from motiondb.body.calibration import subject_model
+from motiondb.body.kinematics import Kinematics, build
+from motiondb.body.model import ROOT_JOINTS, BodyModel
+from motiondb.db import tables
+from motiondb.formats.mmm import MMMMotion
+from motiondb.raw.dataset import load_object, load_subject
+
+ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
+
+
+@dataclass(frozen=True)
+class SubjectAnalysis:
+    """One subject's analysis results (frames in time order)."""
+
+    subject_id: str
+    times: np.ndarray
+    dynamics: mechanics.Dynamics
+    contacts: mechanics.Contacts
+    margin_m: np.ndarray
+    phases: list[mechanics.Phase]
+
+
+def configurations(
+    root_poses: pa.Table, joint_angles: pa.Table, subject_id: str, kin: Kinematics
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times (n,) and configurations (n, nq) of one subject from the reconstruction tables."""
+    root = root_poses.filter(pc.equal(root_poses["subject_id"], subject_id)).sort_by("frame")
+    n = root.num_rows
+    q = np.zeros((n, kin.nq))
+    columns = ("x_m", "y_m", "z_m", "yaw_rad", "pitch_rad", "roll_rad")  # = ROOT_JOINTS order
+    for i, name in enumerate(columns):
+        q[:, i] = root[name].to_numpy(zero_copy_only=False)
+    index = {name: i for i, name in enumerate(kin.coordinate_names)}
+    joints = joint_angles.filter(pc.equal(joint_angles["subject_id"], subject_id))
+    frames = joints["frame"].to_numpy()
+    values = joints["angle_rad"].to_numpy(zero_copy_only=False)
+    columns_of = np.array([index[j] for j in joints["joint"].to_pylist()], dtype=int)
+    q[frames, columns_of] = values
+    unfitted = ~np.isfinite(q[:, : len(ROOT_JOINTS)]).all(axis=1)
+    q[unfitted] = np.nan
+    return root["time_s"].to_numpy(), q
+
+
+def environment_boxes(
+    object_poses: pa.Table, meshes: Mapping[str, np.ndarray], n_frames: int
+) -> list[mechanics.Box]:
+    """Support boxes of the environment objects (``meshes``: object id → mesh vertices) posed
+    per frame by the reconstructed object poses (NaN frames: not tracked)."""
+    boxes = []
+    for object_id in sorted(meshes):
+        rows = object_poses.filter(pc.equal(object_poses["object_id"], object_id))
+        rows = rows.sort_by("frame").to_pydict()
+        rotation = np.full((n_frames, 3, 3), np.nan)
+        translation = np.full((n_frames, 3), np.nan)
+        for k, frame in enumerate(rows["frame"]):
+            rpy = (rows["roll_rad"][k], rows["pitch_rad"][k], rows["yaw_rad"][k])
+            if np.isfinite(rpy).all():
+                rotation[frame] = pin.rpy.rpyToMatrix(*rpy)
+                translation[frame] = (rows["x_m"][k], rows["y_m"][k], rows["z_m"][k])
+        centre, half = mechanics.mesh_box(meshes[object_id])
+        boxes.append(mechanics.Box(object_id, centre, half, rotation, translation))
+    return boxes
+
+
+def analyse_subject(
+    subject_id: str,
+    kin: Kinematics,
+    times: np.ndarray,
+    q: np.ndarray,
+    rate_hz: float,
+    boxes: Sequence[mechanics.Box],
+    options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+) -> SubjectAnalysis:
+    """CoM, angular momentum, contacts, support margin and phases of one subject."""
+    v = mechanics.joint_velocities(q, rate_hz, options.smoothing_s)
+    dyn = mechanics.dynamics(kin, q, v)
+    contacts = mechanics.detect_contacts(mechanics.contact_points(kin, q), boxes, rate_hz, options)
+    margin = mechanics.support_margin(dyn.com_m, contacts.support_points)
+    phases = mechanics.support_phases(contacts, np.isfinite(q).all(axis=1))
+    return SubjectAnalysis(subject_id, times, dyn, contacts, margin, phases)
+
+
+def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> dict[str, pa.Table]:
+    """The four analysis tables of one subject."""
+    n = len(result.times)
+    frames = np.arange(n, dtype=np.int32)
+    base = {
+        "motion_id": [motion_id] * n,
+        "subject_id": [result.subject_id] * n,
+        "frame": frames,
+        "time_s": result.times,
+    }
+    dyn = result.dynamics
+    com = tables.to_arrow(
+        "com",
+        {
+            **base,
+            **{f"{a}_m": dyn.com_m[:, i] for i, a in enumerate("xyz")},
+            **{f"v{a}_mps": dyn.com_velocity_mps[:, i] for i, a in enumerate("xyz")},
+            "support_margin_m": result.margin_m,
+        },
+    )
+    momentum = tables.to_arrow(
+        "angular_momentum",
+        {**base, **{f"l{a}_kgm2ps": dyn.angular_momentum[:, i] for i, a in enumerate("xyz")}},
+    )
+    c = result.contacts
+    k = len(c.names)
+    contacts = tables.to_arrow(
+        "contacts",
+        {
+            "motion_id": [motion_id] * (n * k),
+            "subject_id": [result.subject_id] * (n * k),
+            "frame": np.repeat(frames, k),
+            "time_s": np.repeat(result.times, k),
+            "segment": list(c.names) * n,
+            "in_contact": c.in_contact.T.reshape(-1),
+            "distance_m": c.distance_m.T.reshape(-1),
+            "speed_mps": c.speed_mps.T.reshape(-1),
+            "surface": c.surface.T.reshape(-1).tolist(),
+        },
+    )
+    p = result.phases
+    start = np.array([x.start_frame for x in p], dtype=np.int32)
+    end = np.array([x.end_frame for x in p], dtype=np.int32)
+    t0 = result.times[start] if p else np.zeros(0)
+    t1 = result.times[end] + 1.0 / rate_hz if p else np.zeros(0)
+    poses = tables.to_arrow(
+        "support_poses",
+        {
+            "motion_id": [motion_id] * len(p),
+            "subject_id": [result.subject_id] * len(p),
+            "phase": np.arange(len(p), dtype=np.int32),
+            "support": [x.support for x in p],
+            "kind": [x.kind for x in p],
+            "n_contacts": np.array([x.n_contacts for x in p], dtype=np.int32),
+            "start_frame": start,
+            "end_frame": end,
+            "start_time_s": t0,
+            "end_time_s": t1,
+            "duration_s": t1 - t0,
+            "previous_support": [x.previous for x in p],
+        },
+    )
+    return {"com": com, "angular_momentum": momentum, "contacts": contacts,
+            "support_poses": poses}
+
+
+def analyse_motion(
+    motion_id: str,
+    summary: Mapping,
+    reconstruction: Mapping[str, pa.Table],
+    models: Mapping[str, BodyModel],
+    meshes: Mapping[str, np.ndarray],
+    options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
+    """All analysis tables of one motion from its reconstruction tables (``root_poses``,
+    ``joint_angles``, ``object_poses``), its subjects' models and its environment meshes."""
+    empty = {name: tables.empty(name) for name in ANALYSIS_TABLES}
+    if summary.get("status") != "ok" or reconstruction["root_poses"].num_rows == 0:
+        return empty, []
+    root_poses = reconstruction["root_poses"]
+    rate = float(summary["rate_hz"])
+    n = int(summary["n_frames"])
+    boxes = environment_boxes(reconstruction["object_poses"], meshes, n)
+    parts: dict[str, list[pa.Table]] = {name: [] for name in ANALYSIS_TABLES}
+    results = []
+    for subject_id in sorted(models):
+        kin = build(models[subject_id])
+        times, q = configurations(root_poses, reconstruction["joint_angles"], subject_id, kin)
+        result = analyse_subject(subject_id, kin, times, q, rate, boxes, options)
+        results.append(result)
+        for name, table in subject_tables(motion_id, result, rate).items():
+            parts[name].append(table)
+    out = {name: pa.concat_tables(p) if p else empty[name] for name, p in parts.items()}
+    return out, results
+
+
+def analyse_from_raw(
+    raw_root: str,
+    summary: Mapping,
+    reconstruction: Mapping[str, pa.Table],
+    options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
+    """:func:`analyse_motion` with subject sizes and environment meshes read from the raw
+    dataset (the I/O edge)."""
+    spec = summary.get("spec") or {}
+    if summary.get("status") != "ok":
+        return {name: tables.empty(name) for name in ANALYSIS_TABLES}, []
+    models = {}
+    for s in spec.get("subjects", []):
+        subject = load_subject(raw_root, s["id"])
+        models[s["id"]] = subject_model(
+            subject.height_m, subject.mass_kg, reconstruction["subject_calibration"], s["id"]
+        )
+    meshes = {}
+    for o in spec.get("objects", []):
+        model = load_object(raw_root, o["id"])
+        if model.kind == "environment":
+            meshes[o["id"]] = mechanics.read_obj_vertices(str(model.mesh_source))
+    return analyse_motion(summary["motion_id"], summary, reconstruction, models, meshes, options)
+
+
+def mmm_configurations(motion: MMMMotion, kin: Kinematics) -> np.ndarray:
+    """Configurations (n, nq) of an MMM motion's root pose and joint angles (joints the motion
+    lacks stay 0; the pose and joint sensors must share the time axis)."""
+    n = len(motion.pose_times_s)
+    if len(motion.joint_times_s) != n:
+        raise ValueError(f"motion {motion.name}: pose and joint sensors differ in length")
+    q = np.zeros((n, kin.nq))
+    q[:, :3] = motion.root_position_m
+    q[:, 3:6] = motion.root_rpy_rad[:, ::-1]  # file: roll, pitch, yaw; q: yaw, pitch, roll
+    index = {name: i for i, name in enumerate(kin.coordinate_names)}
+    for j, name in enumerate(motion.joint_names):
+        q[:, index[name]] = motion.joint_angles_rad[:, j]
+    return q

@@ -1,0 +1,521 @@
+"""Ingestion of one motion: validate its metadata, read its C3D, probe its videos, and turn
+them into per-motion tables (markers, analog, force plates, IMU, events) in SI units.
+
+Expected failures (bad metadata, unreadable or inconsistent files) do not raise: the result
+carries ``status = "failed"`` and an error naming the file, so that the workflow reports the
+motion and goes on with the others.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from motiondb import privacy
+from motiondb.db import tables
+from motiondb.errors import InputError
+from motiondb.files import sha256
+from motiondb.formats import c3d
+from motiondb.media import video
+from motiondb.raw.dataset import MotionSpec, ObjectModel, Subject, load_motion
+from motiondb.recon.objects import layout_warning
+
+_IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")
+_FORCE_CHANNEL = re.compile(r"^(?P<sensor>.+)\.F(?P<axis>[xyzXYZ])$")
+_FORCE_UNITS = {"N": 1.0, "kN": 1000.0, "mN": 1e-3}
+
+
+@dataclass(frozen=True)
+class MotionIngest:
+    """Result of ingesting one motion; tables follow :data:`motiondb.db.tables.TABLES`."""
+
+    motion_id: str
+    status: str
+    error: str | None = None
+    spec: MotionSpec | None = None
+    warnings: tuple[str, ...] = ()
+    rate_hz: float | None = None
+    n_frames: int | None = None
+    duration_s: float | None = None
+    entities: tuple[dict, ...] = ()
+    videos: tuple[dict, ...] = ()
+    analog_units: tuple[str, ...] = ()
+    tables: dict[str, pa.Table] = field(default_factory=dict)
+    withheld: tuple[dict, ...] = ()
+    checksums: Mapping[str, dict] = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """JSON-ready summary (no arrays)."""
+        return {
+            "motion_id": self.motion_id,
+            "status": self.status,
+            "error": self.error,
+            "warnings": list(self.warnings),
+            "rate_hz": self.rate_hz,
+            "n_frames": self.n_frames,
+            "duration_s": self.duration_s,
+            "entities": list(self.entities),
+            "videos": list(self.videos),
+            "analog_channels": list(self.analog_units),
+            "spec": self.spec.public_dict() if self.spec else None,
+            "rows": {name: t.num_rows for name, t in sorted(self.tables.items())},
+            "withheld": list(self.withheld),
+            "checksums": dict(self.checksums),
+        }
+
+
+PER_MOTION_TABLES = (
+    "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
+)
+
+
+def failed_ingest(
+    motion_id: str, error: InputError | str, spec: MotionSpec | None = None
+) -> MotionIngest:
+    """The result of a motion whose ingestion failed: status, error, empty tables."""
+    empty = {name: tables.empty(name) for name in PER_MOTION_TABLES}
+    return MotionIngest(motion_id, "failed", str(error), spec, tables=empty)
+
+
+def _norm_prefix(prefix: str) -> str:
+    return prefix.strip().rstrip(":").strip()
+
+
+def _shares_labels(labels: list[str], marker_set: tuple[str, ...]) -> bool:
+    """Whether any label is in the marker set (case-insensitively, as marker set detection)."""
+    return bool({label.upper() for label in labels} & {label.upper() for label in marker_set})
+
+
+def _prefix_error(
+    recording: c3d.C3DRecording,
+    spec: MotionSpec,
+    index: int,
+    mine: list[str],
+    owner: list[str | None],
+    marker_sets: Mapping[str, tuple[str, ...]],
+) -> InputError | None:
+    """Why ``subjects[index]``, whose marker labels ``mine`` (those with its prefix) share no
+    label with its marker set, has the wrong prefix: markers of a prefix no subject declares
+    match a marker set. None when none does."""
+    subject = spec.subjects[index]
+    declared = {_norm_prefix(s.prefix) for s in spec.subjects}
+    groups: dict[str, list[str]] = {}
+    for prefix, label, entity in zip(recording.prefixes, recording.labels, owner, strict=True):
+        if entity is None and _norm_prefix(prefix) not in declared:
+            groups.setdefault(prefix, []).append(label)
+    matches = {p: c3d.detect_marker_set(labels, marker_sets) for p, labels in groups.items()}
+    found = {p: match for p, match in matches.items() if match.name is not None}
+    if not found:
+        return None
+    best = max(found, key=lambda p: (found[p].name == subject.marker_set, len(found[p].matched)))
+    own = (
+        f"its {len(mine)} markers with prefix {json.dumps(subject.prefix)} share no label "
+        f"with marker set {subject.marker_set!r}"
+        if mine
+        else f"no marker label carries its prefix {json.dumps(subject.prefix)}"
+    )
+    others = "; ".join(
+        f"prefix {json.dumps(p)}: {len(groups[p])} markers, best marker set "
+        f"{m.name} ({len(m.matched)} matched)"
+        for p, m in found.items()
+    )
+    return InputError(
+        spec.folder / "motion.yaml",
+        f"subject {subject.id}: in {spec.c3d.path}, {own}, but labels with other prefixes "
+        f"match a marker set ({others}); write prefix: {json.dumps(best)} under "
+        f"subjects[{index}] in motions/{spec.id}/motion.yaml",
+        field=f"subjects[{index}].prefix",
+    )
+
+
+def assign_markers(
+    recording: c3d.C3DRecording,
+    spec: MotionSpec,
+    object_models: Mapping[str, ObjectModel],
+    marker_sets: Mapping[str, tuple[str, ...]],
+) -> tuple[list[str | None], list[dict], list[str]]:
+    """Entity (subject or object id) of every marker column, per-entity facts and warnings
+    (including near-symmetric object marker layouts, whose poses are ambiguous).
+
+    Raises InputError (motion.yaml, ``subjects[i].prefix``) when a subject's markers share no
+    label with its marker set while markers of a prefix no subject declares match one: the
+    prefix is missing or wrong (CMU and HDM05 files prefix every label, ``TakeoMonday:LFHD``).
+    """
+    owner: list[str | None] = [None] * len(recording.labels)
+    facts: list[dict] = []
+    warnings: list[str] = []
+    for obj in spec.objects:
+        model = object_models[obj.id]
+        names = {m.name for m in model.markers}
+        symmetric = layout_warning(obj.id, np.array([m.position_m for m in model.markers]))
+        if symmetric:
+            warnings.append(symmetric)
+        found = [
+            i
+            for i, (p, label) in enumerate(zip(recording.prefixes, recording.labels, strict=True))
+            if _norm_prefix(p) == _norm_prefix(obj.prefix) and label in names
+        ]
+        for i in found:
+            owner[i] = obj.id
+        if len(found) < 3:
+            warnings.append(f"object {obj.id}: only {len(found)} of its markers in the C3D file")
+        facts.append(
+            {"kind": "object", "id": obj.id, "prefix": obj.prefix, "n_markers": len(found)}
+        )
+    for index, subject in enumerate(spec.subjects):
+        mine = [
+            i
+            for i, p in enumerate(recording.prefixes)
+            if owner[i] is None and _norm_prefix(p) == _norm_prefix(subject.prefix)
+        ]
+        for i in mine:
+            owner[i] = subject.id
+        labels = [recording.labels[i] for i in mine]
+        if not _shares_labels(labels, marker_sets.get(subject.marker_set, ())):
+            error = _prefix_error(recording, spec, index, labels, owner, marker_sets)
+            if error is not None:
+                raise error
+        match = c3d.detect_marker_set(labels, marker_sets)
+        if not mine:
+            warnings.append(f"subject {subject.id}: no markers with prefix {subject.prefix!r}")
+        elif match.name != subject.marker_set:
+            best = "no known marker set" if match.name is None else f"{match.name!r} best"
+            warnings.append(
+                f"subject {subject.id}: declared marker set {subject.marker_set!r} "
+                f"but the labels match {best}"
+            )
+        expected = set(marker_sets.get(subject.marker_set, ()))
+        missing = sorted(expected - set(labels))
+        unknown = sorted(set(labels) - expected)
+        if missing:
+            warnings.append(
+                f"subject {subject.id}: markers of {subject.marker_set} missing: "
+                + ", ".join(missing)
+            )
+        if unknown:
+            warnings.append(
+                f"subject {subject.id}: markers not in {subject.marker_set} "
+                "(kept): " + ", ".join(map(c3d.printable, unknown))
+            )
+        facts.append(
+            {
+                "kind": "subject",
+                "id": subject.id,
+                "prefix": subject.prefix,
+                "marker_set": subject.marker_set,
+                "detected_marker_set": match.name,
+                "n_markers": len(mine),
+            }
+        )
+    stray = [
+        c3d.printable(f"{p}:{label}" if p else label)
+        for p, label, o in zip(recording.prefixes, recording.labels, owner, strict=True)
+        if o is None
+    ]
+    if stray:
+        warnings.append("markers of no subject or object (kept): " + ", ".join(stray))
+    return owner, facts, warnings
+
+
+def markers_table(motion_id: str, recording: c3d.C3DRecording, owner: list[str | None]) -> pa.Table:
+    """Long marker table of a recording."""
+    n_frames, n_markers = recording.markers.shape[:2]
+    xyz = recording.markers.reshape(-1, 3)
+    return tables.to_arrow(
+        "markers",
+        {
+            "motion_id": [motion_id] * (n_frames * n_markers),
+            "entity_id": owner * n_frames,
+            "frame": np.repeat(np.arange(n_frames, dtype=np.int32), n_markers),
+            "time_s": np.repeat(recording.times, n_markers),
+            "marker": list(recording.labels) * n_frames,
+            "x_m": xyz[:, 0],
+            "y_m": xyz[:, 1],
+            "z_m": xyz[:, 2],
+        },
+    )
+
+
+def analog_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """Long analog table: every channel in its stored unit."""
+    analog = recording.analog
+    n, k = analog.data.shape
+    return tables.to_arrow(
+        "analog",
+        {
+            "motion_id": [motion_id] * (n * k),
+            "channel": [label for label in analog.labels for _ in range(n)],
+            "unit": [unit for unit in analog.units for _ in range(n)],
+            "sample": np.tile(np.arange(n, dtype=np.int32), k),
+            "time_s": np.tile(recording.analog_times, k),
+            "value": analog.data.T.reshape(-1),
+        },
+    )
+
+
+def force_plate_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """Force plate ground reactions in the lab frame."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["force_plates"].schema}
+    for plate in recording.force_plates:
+        n = plate.forces.shape[0]
+        columns["motion_id"] += [motion_id] * n
+        columns["plate"] += [plate.number] * n
+        columns["sample"] += list(range(n))
+        columns["time_s"] += recording.analog_times[:n].tolist()
+        for i, a in enumerate("xyz"):
+            columns[f"f{a}_n"] += plate.forces[:, i].tolist()
+            columns[f"m{a}_nm"] += plate.moments[:, i].tolist()
+            columns[f"cop_{a}_m"] += plate.cop[:, i].tolist()
+        columns["tz_nm"] += plate.free_moment[:, 2].tolist()
+    return tables.to_arrow("force_plates", columns)
+
+
+def _sensor_table(
+    name: str, motion_id: str, recording: c3d.C3DRecording,
+    sensors: Mapping[str, Mapping[str, np.ndarray]],
+) -> pa.Table:
+    """Per-sample table ``name`` of sensors (sensor → value column → analog samples); value
+    columns a sensor lacks are NaN."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES[name].schema}
+    values = [c for c in columns if c not in ("motion_id", "sensor", "sample", "time_s")]
+    n = recording.analog.n_samples
+    for sensor, channels in sorted(sensors.items()):
+        columns["motion_id"] += [motion_id] * n
+        columns["sensor"] += [sensor] * n
+        columns["sample"] += list(range(n))
+        columns["time_s"] += recording.analog_times.tolist()
+        for column in values:
+            found = channels.get(column)
+            columns[column] += found.tolist() if found is not None else [float("nan")] * n
+    return tables.to_arrow(name, columns)
+
+
+def imu_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """IMU streams from analog channels labelled ``<sensor>.Acc{X,Y,Z}`` / ``.Gyr{X,Y,Z}``."""
+    sensors: dict[str, dict[str, np.ndarray]] = {}
+    units = {"acc": "mps2", "gyr": "radps"}
+    for i, label in enumerate(recording.analog.labels):
+        match = _IMU_CHANNEL.match(label)
+        if match:
+            kind = match["kind"].lower()
+            column = f"{kind}_{match['axis'].lower()}_{units[kind]}"
+            sensors.setdefault(match["sensor"], {})[column] = recording.analog.data[:, i]
+    return _sensor_table("imu", motion_id, recording, sensors)
+
+
+def force_sensor_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """External 3-axis force sensors (e.g. a hand-held push sensor) from analog channels
+    labelled ``<sensor>.Fx/Fy/Fz`` in N (other force units are converted)."""
+    sensors: dict[str, dict[str, np.ndarray]] = {}
+    for i, (label, unit) in enumerate(zip(recording.analog.labels, recording.analog.units,
+                                          strict=True)):
+        match = _FORCE_CHANNEL.match(label)
+        if match:
+            scale = _FORCE_UNITS.get(unit.strip(), 1.0)
+            sensors.setdefault(match["sensor"], {})[f"f{match['axis'].lower()}_n"] = (
+                recording.analog.data[:, i] * scale
+            )
+    return _sensor_table("force_sensors", motion_id, recording, sensors)
+
+
+def resample_to_frames(
+    values: np.ndarray, analog_times: np.ndarray, frame_times: np.ndarray, per_frame: int
+) -> np.ndarray:
+    """Analog samples (n, ...) averaged over one frame period (``per_frame`` samples) centred
+    on each sample (a boxcar low-pass against aliasing; one-sided at the ends), then linearly
+    interpolated at the frame times; NaN where a window holds a NaN or a frame lies outside
+    the analog data."""
+    values = np.asarray(values, dtype=float).reshape(len(values), -1)
+    out = np.full((len(frame_times), values.shape[1]), np.nan)
+    if len(analog_times) == 0:
+        return out
+    width = max(1, min(per_frame, len(values)))
+    # one frame period centred on the sample: an odd window, half weights at its ends if even
+    kernel = np.ones(width + 1 - width % 2)
+    if width % 2 == 0:
+        kernel[[0, -1]] = 0.5
+    count = np.convolve(np.ones(len(values)), kernel, mode="same")  # shorter at the ends
+    smooth = np.stack(
+        [np.convolve(column, kernel, mode="same") / count for column in values.T], axis=1
+    )
+    inside = (frame_times >= analog_times[0]) & (frame_times <= analog_times[-1])
+    for c in range(values.shape[1]):
+        out[inside, c] = np.interp(frame_times[inside], analog_times, smooth[:, c])
+    return out
+
+
+def sensor_frames_table(motion_id: str, produced: dict[str, pa.Table],
+                        recording: c3d.C3DRecording) -> pa.Table:
+    """Force plate, force sensor and IMU streams resampled onto the capture's frame times."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["sensor_frames"].schema}
+    frame_times = recording.times
+    per_frame = round(recording.analog.rate_hz / recording.rate_hz) if recording.rate_hz else 1
+    sources = (("force_plates", "plate", "plate", "force_plate"),
+               ("force_sensors", "sensor", "", "force_sensor"), ("imu", "sensor", "", "imu"))
+    for table_name, key, label, kind in sources:
+        table = produced[table_name]
+        if table.num_rows == 0:
+            continue
+        quantities = [f.name for f in tables.TABLES[table_name].schema
+                      if f.name not in ("motion_id", key, "sample", "time_s")]
+        frame = table.to_pandas()
+        for source, rows in frame.groupby(key, sort=True):
+            rows = rows.sort_values("sample")
+            resampled = resample_to_frames(rows[quantities].to_numpy(), rows.time_s.to_numpy(),
+                                           frame_times, per_frame)
+            name = f"{label}{source}"
+            for q, quantity in enumerate(quantities):
+                columns["motion_id"] += [motion_id] * len(frame_times)
+                columns["kind"] += [kind] * len(frame_times)
+                columns["source"] += [name] * len(frame_times)
+                columns["quantity"] += [quantity] * len(frame_times)
+                columns["frame"] += list(range(len(frame_times)))
+                columns["time_s"] += frame_times.tolist()
+                columns["value"] += resampled[:, q].tolist()
+    return tables.to_arrow("sensor_frames", columns)
+
+
+def events_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
+    """Events of the C3D file."""
+    events = sorted(recording.events, key=lambda e: (e.time_s, e.context, e.label))
+    return tables.to_arrow(
+        "events",
+        {
+            "motion_id": [motion_id] * len(events),
+            "label": [e.label for e in events],
+            "context": [e.context for e in events],
+            "time_s": [e.time_s for e in events],
+        },
+    )
+
+
+def _videos(spec: MotionSpec, duration_s: float) -> tuple[list[dict], list[str]]:
+    facts, warnings = [], []
+    for file in spec.files:
+        if file.kind != "video":
+            continue
+        info = video.probe(file.source)
+        problems = video.check_sync(info, file.sync_offset_s or 0.0, duration_s)
+        warnings += [f"{file.path}: {p}" for p in problems]
+        facts.append(
+            {
+                "path": file.path,
+                "camera": file.camera,
+                "codec": info.codec,
+                "width": info.width,
+                "height": info.height,
+                "fps": info.fps,
+                "n_frames": info.n_frames,
+                "duration_s": info.duration_s,
+                "sync_offset_s": file.sync_offset_s,
+                "sync_ok": not problems,
+            }
+        )
+    return facts, warnings
+
+
+def ingest_motion(
+    root: str | Path,
+    motion_id: str,
+    *,
+    resolve_tag: Callable[[str], str] | None,
+    marker_sets: Mapping[str, tuple[str, ...] | InputError],
+    object_model: Callable[[str], ObjectModel],
+    subject: Callable[[str], Subject],
+) -> MotionIngest:
+    """Validate and read one motion of the raw dataset at ``root``.
+
+    ``marker_sets`` maps every marker set a motion may name to its labels, or to the error of
+    its file (a dataset's own marker set with problems: a motion that names it fails with
+    them; :mod:`motiondb.body.markersets`). ``object_model(object_id)`` gives an object's model
+    (marker names and positions), ``subject(subject_id)`` a subject (its private values must
+    not be in the motion's public metadata or files: such a motion fails, see
+    :func:`privacy_findings`).
+    """
+    try:
+        spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
+    except InputError as exc:
+        return failed_ingest(motion_id, exc)
+    checksums, withheld = file_facts(spec)
+    broken = [marker_sets[s.marker_set] for s in spec.subjects
+              if isinstance(marker_sets[s.marker_set], InputError)]
+    if broken:
+        return replace(failed_ingest(motion_id, broken[0], spec), withheld=withheld,
+                       checksums=checksums)
+    labels = {name: value for name, value in marker_sets.items() if isinstance(value, tuple)}
+    gate = privacy.Gate([v for s in spec.subjects
+                         for v in privacy.private_values_of(s.id, subject(s.id).private)])
+    leaks = privacy_findings(spec, gate)
+    if leaks:  # nothing of the motion's metadata is kept: it would publish the value
+        failure = failed_ingest(motion_id, "privacy gate: " + "; ".join(map(str, leaks)))
+        return replace(failure, withheld=withheld)
+    try:
+        recording = c3d.read_c3d(spec.c3d.source)
+        owner, entities, warnings = assign_markers(
+            recording, spec, {o.id: object_model(o.id) for o in spec.objects}, labels
+        )
+        videos, video_warnings = _videos(spec, recording.duration_s)
+    except InputError as exc:
+        return replace(failed_ingest(motion_id, exc, spec), withheld=withheld,
+                       checksums=checksums)
+    produced = {
+        "markers": markers_table(motion_id, recording, owner),
+        "analog": analog_table(motion_id, recording),
+        "force_plates": force_plate_table(motion_id, recording),
+        "force_sensors": force_sensor_table(motion_id, recording),
+        "imu": imu_table(motion_id, recording),
+        "events": events_table(motion_id, recording),
+    }
+    produced["sensor_frames"] = sensor_frames_table(motion_id, produced, recording)
+    return MotionIngest(
+        motion_id,
+        "ok",
+        None,
+        spec,
+        tuple(list(recording.warnings) + warnings + video_warnings),
+        recording.rate_hz,
+        recording.n_frames,
+        recording.duration_s,
+        tuple(entities),
+        tuple(videos),
+        recording.analog.units,
+        produced,
+        withheld,
+        checksums,
+    )
+
+
+def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:
+    """Bytes and SHA-256 of the motion's public files by path (the files table lists them
+    without opening them again), and path (as the files table writes it) and SHA-256 of the
+    files that must never be published as they are: those not public, static trials, and every
+    recorded video (published only anonymised). Each file is read once, at its real path."""
+    checksums, withheld = {}, []
+    files = [*spec.files, *(s.static_trial for s in spec.subjects if s.static_trial)]
+    for file in sorted(files, key=lambda f: f.path):
+        digest = sha256(file.source)
+        if file.visibility == "public":
+            checksums[file.path] = {"bytes": file.source.stat().st_size, "sha256": digest}
+        if file.visibility != "public" or file.kind == "video":
+            withheld.append({"path": f"raw/motions/{spec.id}/{file.path}", "sha256": digest})
+    return checksums, tuple(withheld)
+
+
+def privacy_findings(spec: MotionSpec, gate: privacy.Gate) -> list[privacy.Finding]:
+    """Private values of the motion's subjects in its public metadata (comment, file paths,
+    camera names) or in the bytes of its public raw files (C3D parameters such as
+    ``SUBJECTS:NAMES``, force and IMU files); recorded videos are published only anonymised."""
+    where = f"motions/{spec.id}/motion.yaml"
+    findings = gate.check_text(f"{where}: comment", spec.comment or "")
+    for index, file in enumerate(spec.files):
+        findings += gate.check_text(f"{where}: files[{index}]",
+                                    f"{file.path} {file.camera or ''}")
+        if file.visibility == "public" and file.kind != "video":
+            findings += gate.check_file(f"motions/{spec.id}/{file.path}", file.source)
+    return findings

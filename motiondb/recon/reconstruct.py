@@ -1,0 +1,402 @@
+"""Reconstruction of one ingested motion: every subject on its own scaled MMM model by marker
+IK, every object as a 6-D pose from its markers; tables of poses, joint angles and fit quality.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from motiondb.body import markersets
+from motiondb.body.calibration import Calibration, CalibrationOptions, calibrate
+from motiondb.body.kinematics import Kinematics, build
+from motiondb.body.model import ROOT_JOINTS, MarkerSet, load_model, scale
+from motiondb.db import tables
+from motiondb.errors import MotionDBError
+from motiondb.formats.mmm import MMMMotion, SensorStream
+from motiondb.raw.dataset import load_object, load_subject
+from motiondb.recon.ik import FrameFit, IKOptions, Solver
+from motiondb.recon.objects import ObjectFit, fit_object
+
+MODEL_FILE = "model/mmm.urdf"
+"""The MMM reference model (1 m, 1 kg; scaled by each motion's ModelProcessorConfig) in a
+release, relative to its root; motion files (``motions/<id>/motion.xml``) name it from there."""
+OBJECT_FILE = "objects/{object_id}.urdf"
+"""An object's model in a release, relative to its root (its mesh beside it)."""
+_FROM_MOTION = "../../"
+
+RECONSTRUCTION_TABLES = (
+    "root_poses",
+    "joint_angles",
+    "fit_frames",
+    "fit_summary",
+    "object_poses",
+    "subject_calibration",
+)
+
+
+@dataclass(frozen=True)
+class SubjectFit:
+    """A subject's fit: model, frames, solver speed."""
+
+    subject_id: str
+    kin: Kinematics
+    fit: FrameFit
+    seconds: float
+    times: np.ndarray
+    calibration: Calibration | None = None
+
+
+def marker_matrix(
+    markers: pa.Table, entity: str, names: tuple[str, ...], n_frames: int
+) -> np.ndarray:
+    """(n_frames, len(names), 3) positions of an entity's markers from the long marker table;
+    markers the recording lacks stay NaN."""
+    rows = markers.filter(pa.compute.equal(markers["entity_id"], entity)).to_pydict()
+    out = np.full((n_frames, len(names), 3), np.nan)
+    column = {n: i for i, n in enumerate(names)}
+    for frame, marker, x, y, z in zip(
+        rows["frame"], rows["marker"], rows["x_m"], rows["y_m"], rows["z_m"], strict=True
+    ):
+        i = column.get(marker)
+        if i is not None:
+            out[frame, i] = (x, y, z)
+    return out
+
+
+def fit_subject(
+    subject_id: str,
+    height_m: float,
+    mass_kg: float,
+    marker_model: MarkerSet,
+    markers: np.ndarray,
+    rate_hz: float,
+    options: IKOptions,
+    calibrate_subject: bool = False,
+) -> SubjectFit:
+    """Fit one subject's markers (in the marker set's order) on the height-scaled model or,
+    with ``calibrate_subject``, on the model calibrated to these markers."""
+    body = scale(load_model(), height_m, mass_kg)
+    calibration = None
+    if calibrate_subject:
+        try:
+            calibration = calibrate(
+                body, marker_model, markers, rate_hz, options=CalibrationOptions(ik=options)
+            )
+        except MotionDBError as exc:
+            raise MotionDBError(f"subject {subject_id} ({marker_model.name} markers): "
+                                f"{exc}") from exc
+        body, marker_model = calibration.body, calibration.markers
+    kin = build(body, marker_model)
+    solver = Solver(kin, options)
+    start = time.perf_counter()
+    fit = solver.fit(markers, rate_hz)
+    seconds = time.perf_counter() - start
+    times = np.arange(len(markers)) / rate_hz
+    return SubjectFit(subject_id, kin, fit, seconds, times, calibration)
+
+
+def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str, pa.Table]:
+    """Root poses, joint angles (long), per-frame fit quality and the summary of one subject."""
+    fit, kin = result.fit, result.kin
+    n = len(fit.q)
+    frames = np.arange(n, dtype=np.int32)
+    base = {
+        "motion_id": [motion_id] * n,
+        "subject_id": [result.subject_id] * n,
+        "frame": frames,
+        "time_s": result.times,
+    }
+    yaw, pitch, roll = fit.q[:, 3], fit.q[:, 4], fit.q[:, 5]
+    root = tables.to_arrow(
+        "root_poses",
+        {
+            **base,
+            "x_m": fit.q[:, 0],
+            "y_m": fit.q[:, 1],
+            "z_m": fit.q[:, 2],
+            "roll_rad": roll,
+            "pitch_rad": pitch,
+            "yaw_rad": yaw,
+        },
+    )
+    joints = [i for i, name in enumerate(kin.coordinate_names) if name not in ROOT_JOINTS]
+    names = [kin.coordinate_names[i] for i in joints]
+    angles = tables.to_arrow(
+        "joint_angles",
+        {
+            "motion_id": [motion_id] * (n * len(joints)),
+            "subject_id": [result.subject_id] * (n * len(joints)),
+            "frame": np.repeat(frames, len(joints)),
+            "time_s": np.repeat(result.times, len(joints)),
+            "joint": names * n,
+            "angle_rad": fit.q[:, joints].reshape(-1),
+        },
+    )
+    quality = tables.to_arrow(
+        "fit_frames",
+        {
+            **base,
+            "fitted": fit.fitted,
+            "mean_error_m": fit.mean_error_m,
+            "max_error_m": fit.max_error_m,
+            "markers_used": fit.markers_used,
+            "iterations": fit.iterations,
+        },
+    )
+    fitted = fit.fitted
+    summary = tables.to_arrow(
+        "fit_summary",
+        {
+            "motion_id": [motion_id],
+            "subject_id": [result.subject_id],
+            "solver": [solver],
+            "frames": [n],
+            "frames_fitted": [int(fitted.sum())],
+            "mean_error_m": [float(np.nanmean(fit.mean_error_m)) if fitted.any() else None],
+            "worst_frame_error_m": [float(np.nanmax(fit.mean_error_m)) if fitted.any() else None],
+            "max_error_m": [float(np.nanmax(fit.max_error_m)) if fitted.any() else None],
+        },
+    )
+    return {
+        "root_poses": root,
+        "joint_angles": angles,
+        "fit_frames": quality,
+        "fit_summary": summary,
+    }
+
+
+def fit_problems(fits: Sequence[SubjectFit]) -> list[str]:
+    """Why a reconstruction is unusable: subjects of which no frame could be fitted."""
+    return [
+        f"subject {fit.subject_id}: no frame fitted (0 of {len(fit.fit.fitted)}; at most "
+        f"{int(np.max(fit.fit.markers_used, initial=0))} of its {len(fit.kin.marker_names)} "
+        "markers seen in a frame, half are needed)"
+        for fit in fits
+        if not fit.fit.fitted.any()
+    ]
+
+
+def calibration_table(motion_id: str, result: SubjectFit) -> pa.Table:
+    """A subject's calibration (empty when not calibrated): scale factors by group, marker
+    shifts (m) and the IK error on the calibration frames before and after."""
+    cal = result.calibration
+    rows: list[tuple[str, str, float]] = []
+    if cal is not None:
+        rows += [
+            ("error_before_m", "", cal.error_before_m),
+            ("error_after_m", "", cal.error_after_m),
+        ]
+        rows += [("segment_scale", g, float(v)) for g, v in sorted(cal.scale_factors.items())]
+        rows += [
+            ("marker_shift_m", m, float(np.linalg.norm(v)))
+            for m, v in sorted(cal.local_shift_m.items())
+        ]
+    return tables.to_arrow(
+        "subject_calibration",
+        {
+            "motion_id": [motion_id] * len(rows),
+            "subject_id": [result.subject_id] * len(rows),
+            "quantity": [r[0] for r in rows],
+            "name": [r[1] for r in rows],
+            "value": [r[2] for r in rows],
+        },
+    )
+
+
+def object_table(motion_id: str, fits: list[ObjectFit], times: np.ndarray) -> pa.Table:
+    """Object poses of a motion."""
+    columns: dict[str, list] = {f.name: [] for f in tables.TABLES["object_poses"].schema}
+    n = len(times)
+    for fit in fits:
+        columns["motion_id"] += [motion_id] * n
+        columns["object_id"] += [fit.object_id] * n
+        columns["frame"] += list(range(n))
+        columns["time_s"] += list(times)
+        for i, axis in enumerate("xyz"):
+            columns[f"{axis}_m"] += fit.position_m[:, i].tolist()
+        for i, angle in enumerate(("roll_rad", "pitch_rad", "yaw_rad")):
+            columns[angle] += fit.rpy_rad[:, i].tolist()
+        columns["error_m"] += fit.error_m.tolist()
+        columns["max_error_m"] += fit.max_error_m.tolist()
+        columns["markers_used"] += fit.markers_used.tolist()
+        columns["status"] += list(fit.status)
+    return tables.to_arrow("object_poses", columns)
+
+
+def reconstruct(
+    motion_id: str,
+    summary: Mapping,
+    markers: pa.Table,
+    subjects: Mapping[str, tuple[float, float, MarkerSet]],
+    objects: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
+    options: IKOptions,
+    calibrate_subject: bool = False,
+    object_max_gap_s: float = 0.1,
+) -> tuple[dict[str, pa.Table], list[SubjectFit], list[ObjectFit]]:
+    """All reconstruction tables of one ingested motion.
+
+    ``summary`` is the motion's ingestion summary, ``subjects`` maps subject ids to (height m,
+    mass kg, marker set), ``objects`` maps object ids to (marker names, marker positions in the
+    object frame); ``calibrate_subject`` calibrates each subject's model to its markers first;
+    object pose gaps up to ``object_max_gap_s`` are interpolated.
+    """
+    empty = {name: tables.empty(name) for name in RECONSTRUCTION_TABLES}
+    if summary["status"] != "ok":
+        return empty, [], []
+    n, rate = summary["n_frames"], summary["rate_hz"]
+    spec = summary["spec"]
+    subject_fits = []
+    parts: dict[str, list[pa.Table]] = {name: [] for name in RECONSTRUCTION_TABLES}
+    for subject in spec["subjects"]:
+        height, mass, marker_set = subjects[subject["id"]]
+        matrix = marker_matrix(markers, subject["id"], marker_set.labels, n)
+        result = fit_subject(
+            subject["id"],
+            height,
+            mass,
+            marker_set,
+            matrix,
+            rate,
+            options,
+            calibrate_subject,
+        )
+        subject_fits.append(result)
+        parts["subject_calibration"].append(calibration_table(motion_id, result))
+        for name, table in subject_tables(motion_id, result, options.solver).items():
+            parts[name].append(table)
+    object_fits = []
+    for obj in spec.get("objects", []):
+        names, local = objects[obj["id"]]
+        matrix = marker_matrix(markers, obj["id"], names, n)
+        object_fits.append(fit_object(obj["id"], local, matrix, rate, object_max_gap_s))
+    parts["object_poses"].append(object_table(motion_id, object_fits, np.arange(n) / rate))
+    out = {name: pa.concat_tables(p) if p else empty[name] for name, p in parts.items()}
+    return out, subject_fits, object_fits
+
+
+_STREAM_ELEMENTS = {
+    "force_plate": ("ForcePlate", {"Force": ("fx_n", "fy_n", "fz_n"),
+                                   "Torque": ("mx_nm", "my_nm", "mz_nm"),
+                                   "CoP": ("cop_x_m", "cop_y_m", "cop_z_m")}),
+    "force_sensor": ("Force", {"Force": ("fx_n", "fy_n", "fz_n")}),
+    "imu": ("IMU", {"Acceleration": ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2"),
+                    "AngularVelocity": ("gyr_x_radps", "gyr_y_radps", "gyr_z_radps")}),
+}
+
+
+def sensor_streams(sensor_frames: pa.Table) -> list[SensorStream]:
+    """MMM sensor streams (force plates, force sensors, IMUs) from the per-frame table."""
+    frame = sensor_frames.to_pandas()
+    streams = []
+    for (kind, source), rows in frame.groupby(["kind", "source"], sort=True):
+        mmm_kind, elements = _STREAM_ELEMENTS[kind]
+        wide = rows.pivot(index="frame", columns="quantity", values="value").sort_index()
+        times = rows.drop_duplicates("frame").set_index("frame").time_s.sort_index()
+        values = {
+            element: wide[list(names)].to_numpy()
+            for element, names in elements.items()
+            if set(names) <= set(wide.columns)
+        }
+        streams.append(SensorStream.create(mmm_kind, str(source), times.to_numpy(), values))
+    return streams
+
+
+def mmm_motions(
+    subject_fits: list[SubjectFit],
+    object_fits: list[ObjectFit],
+    markers: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
+    rate_hz: float,
+    streams: Sequence[SensorStream] = (),
+) -> list[MMMMotion]:
+    """The reconstruction as MMM motions: one per subject (model pose, joint angles, observed
+    markers) and one per object (pose, markers). ``markers`` maps entity ids to marker names
+    and observed positions (n, k, 3); the sensor ``streams`` (force plates, force sensors,
+    IMUs) go with the first subject."""
+    motions = []
+    for index, result in enumerate(subject_fits):
+        q, kin = result.fit.q, result.kin
+        joints = [i for i, n in enumerate(kin.coordinate_names) if n not in ROOT_JOINTS]
+        names, observed = markers[result.subject_id]
+        body = kin.body
+        motions.append(
+            MMMMotion.create(
+                result.subject_id,
+                times_s=result.times,
+                root_position_m=q[:, :3],
+                root_rpy_rad=q[:, [5, 4, 3]],
+                joint_names=tuple(kin.coordinate_names[i] for i in joints),
+                joint_angles_rad=q[:, joints],
+                marker_names=names,
+                markers_m=observed,
+                model_path=_FROM_MOTION + MODEL_FILE,
+                height_m=body.height,
+                mass_kg=body.mass,
+                sensor_streams=streams if index == 0 else (),
+            )
+        )
+    for fit in object_fits:
+        names, observed = markers[fit.object_id]
+        motions.append(
+            MMMMotion.create(
+                fit.object_id,
+                times_s=np.arange(len(fit.position_m)) / rate_hz,
+                root_position_m=fit.position_m,
+                root_rpy_rad=fit.rpy_rad,
+                marker_names=names,
+                markers_m=observed,
+                model_path=_FROM_MOTION + OBJECT_FILE.format(object_id=fit.object_id),
+            )
+        )
+    return motions
+
+
+def reconstruct_from_raw(
+    raw_root: str,
+    summary: Mapping,
+    markers: pa.Table,
+    options: IKOptions,
+    calibrate_subject: bool = False,
+    object_max_gap_s: float = 0.1,
+    sensor_frames: pa.Table | None = None,
+) -> tuple[dict[str, pa.Table], list[MMMMotion], list[SubjectFit]]:
+    """Reconstruct an ingested motion, reading subject sizes, marker sets and object models
+    from the raw dataset; returns the tables, the MMM motions (with the ``sensor_frames``
+    streams) and the subject fits."""
+    spec = summary.get("spec") or {}
+    sets = markersets.resolve(raw_root, {s["marker_set"] for s in spec.get("subjects", [])})
+    subjects = {}
+    for s in spec.get("subjects", []):
+        subject = load_subject(raw_root, s["id"])
+        subjects[s["id"]] = (subject.height_m, subject.mass_kg, sets[s["marker_set"]])
+    objects = {}
+    for o in spec.get("objects", []):
+        model = load_object(raw_root, o["id"])
+        objects[o["id"]] = (
+            tuple(m.name for m in model.markers),
+            np.array([m.position_m for m in model.markers]),
+        )
+    produced, subject_fits, object_fits = reconstruct(
+        summary["motion_id"], summary, markers, subjects, objects, options, calibrate_subject,
+        object_max_gap_s,
+    )
+    n = summary.get("n_frames") or 0
+    observed = {
+        f.subject_id: (
+            f.kin.marker_names,
+            marker_matrix(markers, f.subject_id, f.kin.marker_names, n),
+        )
+        for f in subject_fits
+    }
+    observed |= {
+        o: (names, marker_matrix(markers, o, names, n)) for o, (names, _) in objects.items()
+    }
+    streams = sensor_streams(sensor_frames) if sensor_frames is not None else []
+    motions = mmm_motions(
+        subject_fits, object_fits, observed, summary.get("rate_hz") or 1.0, streams
+    )
+    return produced, motions, subject_fits

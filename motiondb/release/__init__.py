@@ -1,0 +1,1 @@
+"""Release archives: planning and writing them, their documents, and checking a release."""

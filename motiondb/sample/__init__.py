@@ -1,0 +1,1 @@
+"""The bundled synthetic sample dataset, with known ground truth."""

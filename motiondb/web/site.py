@@ -1,0 +1,481 @@
+"""The static website: Jinja2 templates from ``site/`` rendered from the published tables.
+
+:func:`build_site` writes a self-contained folder (pages, per-motion player data as JavaScript
+files that assign globals, the search index, the vendored three.js, copies of every public file)
+that works from ``file://`` and from any static file server, and sends no request elsewhere.
+Every user-provided string is escaped by Jinja2's autoescaping. A file is rewritten only when
+its bytes change, and files no longer produced are removed, so rebuilding after one motion
+changes touches that motion's page and the indexes only.
+"""
+
+from __future__ import annotations
+
+import filecmp
+import logging
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TypeVar
+
+import jinja2
+import numpy as np
+
+from motiondb.errors import InputError, MotionDBError
+from motiondb.files import write_atomic
+from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
+from motiondb.raw.dataset import load_dataset_info, published_source
+from motiondb.resources import PROJECT_ROOT
+from motiondb.taxonomy import Tree, load_tree
+from motiondb.web.examples import run_sql_examples
+from motiondb.web.player import player_payload, read_columns
+from motiondb.web.plots import Series, line_chart
+from motiondb.web.records import (
+    as_script,
+    describe,
+    load_catalog,
+    motion_records,
+    read_table,
+    search_index,
+    tag_counts,
+)
+
+log = logging.getLogger(__name__)
+
+SITE_DIR = PROJECT_ROOT / "site"
+THREE_JS = SITE_DIR / "node_modules" / "three" / "build" / "three.min.js"
+PAGE_SIZE = 100  # motions per list page (motion list, tag, subject and object pages)
+T = TypeVar("T")
+ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
+LEG_JOINTS = ("LHx", "RHx", "LKx", "RKx", "LAx", "RAx")
+ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
+
+
+@dataclass
+class SiteWriter:
+    """Writes files below ``root`` only when their bytes change; remembers what it produced.
+
+    Every file passes the privacy ``gate`` first: a finding raises
+    :class:`~motiondb.privacy.PrivacyError` and the file is not written."""
+
+    root: Path
+    gate: Gate = field(default_factory=Gate)
+    written: list[str] = field(default_factory=list)
+    unchanged: list[str] = field(default_factory=list)
+    produced: set[str] = field(default_factory=set)
+
+    def write(self, relative: str, content: str | bytes) -> None:
+        """Write ``content`` to ``root/relative`` unless the file already holds exactly it."""
+        data = content.encode() if isinstance(content, str) else content
+        require_clean(self.gate.check_bytes(f"site/{relative}", data))
+        target = self.root / relative
+        self.produced.add(relative)
+        if target.is_file() and target.stat().st_size == len(data) and target.read_bytes() == data:
+            self.unchanged.append(relative)
+            return
+        write_atomic(target, data)
+        self.written.append(relative)
+
+    def copy(self, relative: str, source: Path) -> None:
+        """Copy ``source`` to ``root/relative`` unless an identical copy is already there."""
+        require_clean(self.gate.check_file(f"site/{relative}", source))
+        target = self.root / relative
+        self.produced.add(relative)
+        if target.is_file() and filecmp.cmp(source, target, shallow=False):
+            self.unchanged.append(relative)
+            return
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+        os.close(fd)
+        try:
+            shutil.copyfile(source, tmp)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self.written.append(relative)
+
+    def prune(self) -> list[str]:
+        """Delete files below ``root`` that this build did not produce (and empty folders)."""
+        removed = []
+        for path in sorted(self.root.rglob("*"), reverse=True):
+            relative = path.relative_to(self.root).as_posix()
+            if path.is_file() and relative not in self.produced:
+                path.unlink()
+                removed.append(relative)
+            elif path.is_dir() and not any(path.iterdir()):
+                path.rmdir()
+        return removed
+
+
+def environment(templates: Path = SITE_DIR / "templates") -> jinja2.Environment:
+    """The Jinja2 environment: autoescaping on, undefined variables are errors."""
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(templates)),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["mm"] = lambda v, digits=2: "—" if v is None else f"{v * 1000:.{digits}f}"
+    env.filters["num"] = lambda v, digits=2: "—" if v is None else f"{v:.{digits}f}"
+    env.filters["bytes"] = human_bytes
+    return env
+
+
+def human_bytes(count: int | None) -> str:
+    """A byte count in B, kB, MB or GB (powers of 1000)."""
+    if count is None:
+        return "—"
+    value = float(count)
+    for unit in ("B", "kB", "MB", "GB"):
+        if value < 1000 or unit == "GB":
+            return f"{value:.0f} {unit}" if unit == "B" else f"{value:.1f} {unit}"
+        value /= 1000
+    return f"{value:.1f} GB"
+
+
+def _by_time(columns: Mapping[str, np.ndarray], group: str | None) -> dict[str, dict]:
+    """Split columns by a group column (or one group ''), each sorted by time."""
+    keys = [""] if group is None else sorted({str(v) for v in columns[group].tolist()})
+    out = {}
+    for key in keys:
+        rows = np.ones(len(columns["time_s"]), bool) if group is None else (
+            columns[group].astype(str) == key)
+        order = np.argsort(columns["time_s"][rows], kind="stable")
+        out[key] = {k: v[rows][order] for k, v in columns.items()}
+    return out
+
+
+def _long_chart(
+    columns: Mapping[str, np.ndarray], name_col: str, value_col: str, names: Sequence[str],
+    factor: float, title: str, y_label: str,
+) -> str | None:
+    """Chart of a long table (one row per time and name) for the selected names."""
+    series, x = [], None
+    for name in names:
+        rows = columns[name_col] == name
+        if not rows.any():
+            continue
+        order = np.argsort(columns["time_s"][rows], kind="stable")
+        x = columns["time_s"][rows][order]
+        series.append(Series(name, columns[value_col][rows][order] * factor))
+    if not series:
+        return None
+    return line_chart(x, series, title=title, x_label="time (s)", y_label=y_label)
+
+
+def motion_charts(motion_dir: Path) -> list[str]:
+    """SVG charts of one motion's per-motion tables (those that exist and have rows)."""
+    charts: list[str | None] = []
+    fit = read_columns(motion_dir / "fit_frames.parquet")
+    if fit is not None and len(fit["time_s"]):
+        for subject, rows in _by_time(fit, "subject_id").items():
+            charts.append(line_chart(
+                rows["time_s"],
+                [Series("mean", rows["mean_error_m"] * 1000),
+                 Series("max", rows["max_error_m"] * 1000)],
+                title=f"Marker error per frame — {subject}", x_label="time (s)",
+                y_label="error (mm)"))
+    angles = read_columns(motion_dir / "joint_angles.parquet")
+    if angles is not None and len(angles["time_s"]):
+        for subject, rows in _by_time(angles, "subject_id").items():
+            for joints, part in ((LEG_JOINTS, "legs"), (ARM_JOINTS, "arms")):
+                charts.append(_long_chart(rows, "joint", "angle_rad", joints, 180 / np.pi,
+                                          f"Joint angles, {part} — {subject}", "angle (°)"))
+    root = read_columns(motion_dir / "root_poses.parquet")
+    if root is not None and len(root["time_s"]):
+        for subject, rows in _by_time(root, "subject_id").items():
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"{a}_m"]) for a in "xyz"],
+                title=f"Root (pelvis) position — {subject}", x_label="time (s)",
+                y_label="position (m)"))
+    plates = read_columns(motion_dir / "force_plates.parquet")
+    if plates is not None and len(plates["time_s"]):
+        names = sorted(set(plates["plate"].tolist()))
+        plates = {**plates, "plate": plates["plate"].astype(str)}
+        charts.append(_long_chart(plates, "plate", "fz_n", [str(p) for p in names], 1.0,
+                                  "Vertical ground reaction force per plate", "Fz (N)"))
+    sensors = read_columns(motion_dir / "force_sensors.parquet")
+    if sensors is not None and len(sensors["time_s"]):
+        for sensor, rows in _by_time(sensors, "sensor").items():
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"f{a}_n"]) for a in "xyz"],
+                title=f"External force sensor — {sensor}", x_label="time (s)",
+                y_label="force (N)"))
+    imu = read_columns(motion_dir / "imu.parquet")
+    if imu is not None and len(imu["time_s"]):
+        for sensor, rows in _by_time(imu, "sensor").items():
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"acc_{a}_mps2"]) for a in "xyz"],
+                title=f"IMU specific force — {sensor}", x_label="time (s)",
+                y_label="specific force (m/s²)"))
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"gyr_{a}_radps"]) for a in "xyz"],
+                title=f"IMU angular velocity — {sensor}", x_label="time (s)",
+                y_label="angular velocity (rad/s)"))
+    charts.extend(_analysis_charts(motion_dir))
+    return [c for c in charts if c]
+
+
+def _analysis_charts(motion_dir: Path) -> list[str | None]:
+    """Charts of the analysis tables: centre of mass, angular momentum, contact timeline."""
+    charts: list[str | None] = []
+    com = read_columns(motion_dir / "com.parquet")
+    if com is not None and len(com["time_s"]):
+        for subject, rows in _by_time(com, "subject_id").items():
+            charts.append(line_chart(
+                rows["time_s"], [*(Series(a, rows[f"{a}_m"]) for a in "xyz"),
+                                 Series("support margin", rows["support_margin_m"])],
+                title=f"Centre of mass — {subject}", x_label="time (s)", y_label="(m)"))
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"v{a}_mps"]) for a in "xyz"],
+                title=f"Centre of mass velocity — {subject}", x_label="time (s)",
+                y_label="velocity (m/s)"))
+    momentum = read_columns(motion_dir / "angular_momentum.parquet")
+    if momentum is not None and len(momentum["time_s"]):
+        for subject, rows in _by_time(momentum, "subject_id").items():
+            charts.append(line_chart(
+                rows["time_s"], [Series(a, rows[f"l{a}_kgm2ps"]) for a in "xyz"],
+                title=f"Whole-body angular momentum about the CoM — {subject}",
+                x_label="time (s)", y_label="(kg·m²/s)"))
+    contacts = read_columns(motion_dir / "contacts.parquet")
+    if contacts is not None and len(contacts["time_s"]):
+        for subject, rows in _by_time(contacts, "subject_id").items():
+            segments = sorted(set(rows["segment"].tolist()))
+            timeline = {**rows, "in_contact": rows["in_contact"].astype(float)
+                        + 1.5 * np.array([segments.index(g) for g in rows["segment"]])}
+            charts.append(_long_chart(timeline, "segment", "in_contact", segments, 1.0,
+                                      f"Contacts (step up = in contact) — {subject}",
+                                      "segment"))
+    return charts
+
+
+def paged(stem: str, items: Sequence[T]) -> Iterator[tuple[str, Sequence[T], int, int]]:
+    """A list split into pages of PAGE_SIZE: (page path, items, number from 1, pages) for
+    ``stem.html``, ``stem.2.html``, ... (ids never contain dots, so these cannot collide)."""
+    pages = max(1, -(-len(items) // PAGE_SIZE))
+    for number in range(1, pages + 1):
+        relative = f"{stem}.html" if number == 1 else f"{stem}.{number}.html"
+        yield relative, items[(number - 1) * PAGE_SIZE : number * PAGE_SIZE], number, pages
+
+
+def frames_published(record: Mapping) -> bool:
+    """Whether a motion's frame data (markers, reconstruction, analysis) may be shown: its
+    capture data are public and its reconstruction succeeded."""
+    reconstructed = any(s["stage"] == "reconstruct" and s["status"] == "ok"
+                        for s in record["stages"])
+    return record["data_visibility"] == "public" and reconstructed
+
+
+def support_phases(motion_dir: Path) -> list[dict]:
+    """Rows of the motion's support_poses table (empty when absent), by subject and phase."""
+    path = motion_dir / "support_poses.parquet"
+    if not path.exists():
+        return []
+    return sorted(read_table(path), key=lambda r: (r["subject_id"], r["phase"]))
+
+
+def _videos(record: Mapping) -> list[dict]:
+    """A motion's published (anonymised) videos with their sync offsets."""
+    return [
+        {"src": f"files/{f['path']}", "sync_offset_s": f.get("sync_offset_s") or 0.0,
+         "camera": f.get("camera") or ""}
+        for f in record["files"] if f["kind"] == "video"
+    ]
+
+
+TAG_QUERY_EXAMPLES = (
+    "walk AND slow",
+    "run OR (walk AND NOT slow)",
+    "locomotion/bipedal AND has:video",
+    "manipulation AND object:cup",
+    "walk AND height>=1.8",
+    "sex:female AND duration:4..",
+    "NOT motion/locomotion",
+)
+
+
+def tag_query_examples(tables_dir: Path, tree: Tree) -> list[dict]:
+    """The example queries run with :mod:`motiondb.db.query` on an index built from the tables
+    in a temporary folder (the query language's own evaluator)."""
+    from motiondb.db import index, query
+
+    tables = {p.stem: p for p in sorted(Path(tables_dir).glob("*.parquet"))}
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "index.duckdb"
+        index.build_index(tables, tree, path)
+        out = []
+        with index.connect(path) as con:
+            for text in TAG_QUERY_EXAMPLES:
+                try:
+                    out.append({"query": text, "motions": query.motion_ids(con, text, tree),
+                                "error": None})
+                except query.QueryError as exc:
+                    out.append({"query": text, "motions": [], "error": exc.short})
+        return out
+
+
+@dataclass(frozen=True)
+class BuildReport:
+    """What a build did: files written, left unchanged and removed; motions that failed."""
+
+    written: tuple[str, ...]
+    unchanged: tuple[str, ...]
+    removed: tuple[str, ...]
+    failed: tuple[tuple[str, str], ...]
+
+
+def build_site(
+    results_root: Path,
+    raw_root: Path,
+    out: Path,
+    *,
+    tree: Tree | None = None,
+    three_js: Path = THREE_JS,
+    templates: Path = SITE_DIR / "templates",
+    static: Path = SITE_DIR / "static",
+    player: bool = True,
+    tag_queries: bool = True,
+    gate: Gate | None = None,
+) -> BuildReport:
+    """Build the website from ``results_root`` (tables and per-motion results) into
+    ``out``; ``raw_root`` is the raw dataset (its description and public raw files).
+
+    A motion whose page cannot be built is logged and listed in the report; the rest of the
+    site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
+    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``
+    (default: the private values of the raw dataset's subjects); a finding stops the build.
+    """
+    results_root, raw_root, out = Path(results_root), Path(raw_root), Path(out)
+    tree = tree or load_tree()
+    if not three_js.is_file():
+        raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
+    catalog = load_catalog(results_root / "tables",
+                           optional=(*ANALYSIS_TABLES, "videos", "motion_stages"))
+    info = load_dataset_info(raw_root)
+    records = motion_records(catalog, tree)
+    counts = tag_counts(records, tree)
+    env = environment(templates)
+    writer = SiteWriter(out, gate if gate is not None else Gate(private_values(raw_root)))
+    nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
+                    "depth": tree.depth(n.id), "count": counts[n.id],
+                    "description": n.description} for n in tree.nodes}
+    common = {"dataset": info, "nodes": nodes}
+
+    macros = env.get_template("_macros.html").module
+    rows = {  # each motion's list row, rendered once per page depth (pages are 0 or 1 deep)
+        depth: {r["motion_id"]: macros.motion_row(r, nodes, "../" * depth) for r in records}
+        for depth in (0, 1)
+    }
+
+    def page(relative: str, template: str, **context: object) -> None:
+        depth = relative.count("/")
+        html = env.get_template(template).render(root="../" * depth, page=relative,
+                                                 rows=rows[depth], **common, **context)
+        writer.write(relative, html)
+
+    writer.copy("vendor/three.min.js", three_js)
+    for path in sorted(p for p in static.rglob("*") if p.is_file()):
+        writer.copy(f"static/{path.relative_to(static).as_posix()}", path)
+    writer.write("data/index.js", as_script("MOTIONDB_INDEX", search_index(records, tree, catalog)))
+
+    subjects = {s["subject_id"]: s for s in catalog.table("subjects")}
+    objects = {o["object_id"]: o for o in catalog.table("objects")}
+    object_markers: dict[str, list] = {}
+    for row in sorted(catalog.table("object_markers"), key=lambda r: (r["object_id"],
+                                                                     r["marker"])):
+        object_markers.setdefault(row["object_id"], []).append([row["x_m"], row["y_m"],
+                                                                row["z_m"]])
+    sizes = {k: (s["height_m"], s["mass_kg"]) for k, s in subjects.items()}
+    failed: list[tuple[str, str]] = []
+    for record in records:
+        motion_id = record["motion_id"]
+        motion_dir = results_root / "motions" / motion_id
+        try:
+            for file in record["files"]:
+                if file["path"].startswith("raw/"):  # where its links lead, inside the raw folder
+                    source = published_source(raw_root, file["path"].removeprefix("raw/"))
+                else:
+                    source = results_root / file["path"].removeprefix("derived/")
+                if source.is_file():
+                    writer.copy(f"files/{file['path']}", source)
+            videos = [v for v in _videos(record) if v["src"] in writer.produced]
+            has_player = False
+            frames = frames_published(record)
+            if player and frames:
+                payload = player_payload(
+                    motion_dir, record, sizes,
+                    {k: np.array(v) for k, v in object_markers.items()},
+                    [{**v, "src": f"../{v['src']}"} for v in videos])
+                if payload is not None:
+                    writer.write(f"data/motion/{motion_id}.js",
+                                 as_script("MOTIONDB_MOTION", payload))
+                    has_player = True
+            page(f"motion/{motion_id}.html", "motion.html", motion=record,
+                 subjects=[subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
+                 objects=[objects.get(o, {"object_id": o}) for o in record["objects"]],
+                 charts=motion_charts(motion_dir) if frames else [],
+                 phases=support_phases(motion_dir) if frames else [],
+                 videos=videos, has_player=has_player)
+        except PrivacyError:
+            raise  # never a page with a private value: the build stops
+        except (MotionDBError, OSError, ValueError, KeyError) as exc:
+            log.error("motion %s: page not built: %s", motion_id, exc)
+            failed.append((motion_id, str(exc)))
+            page(f"motion/{motion_id}.html", "motion.html", motion=record,
+                 subjects=[], objects=[], charts=[], phases=[], videos=[], has_player=False,
+                 build_error=str(exc))
+
+    for relative, members, number, pages in paged("motions", records):
+        page(relative, "motions.html", motions=members, number=number, pages=pages,
+             subjects=sorted(subjects), objects=sorted(objects))
+    by_tag: dict[str, list[dict]] = {}
+    for record in records:
+        for node_id in {a for t in record["tags"] for a in (t, *tree.ancestors(t))}:
+            by_tag.setdefault(node_id, []).append(record)
+    for node_id, tagged in sorted(by_tag.items()):
+        for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
+            page(relative, "tag.html", node=nodes[node_id], motions=members, number=number,
+                 pages=pages, ancestors=[nodes[a] for a in reversed(tree.ancestors(node_id))],
+                 children=[nodes[c] for c in tree.children(node_id)])
+    page("tree.html", "tree.html", tree_nodes=[nodes[n.id] for n in tree.nodes])
+    for subject_id, subject in sorted(subjects.items()):
+        performed = [r for r in records if subject_id in r["subjects"]]
+        for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
+            page(relative, "subject.html", subject=subject, motions=members, total=len(performed),
+                 number=number, pages=pages)
+    for object_id, obj in sorted(objects.items()):
+        used = [r for r in records if object_id in r["objects"]]
+        for relative, members, number, pages in paged(f"object/{object_id}", used):
+            page(relative, "object.html", obj=obj, motions=members, total=len(used),
+                 number=number, pages=pages)
+    page("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
+         counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
+    page("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
+         counts={k: sum(k in r["objects"] for r in records) for k in objects})
+    page("queries.html", "queries.html",
+         sql=run_sql_examples(results_root / "tables"),
+         tags=tag_query_examples(results_root / "tables", tree) if tag_queries else [])
+    page("downloads.html", "downloads.html")
+    public = [f for r in records for f in r["files"]]
+    motion_nodes = [nodes[i] for i in tree.descendants("motion")] if "motion" in tree else []
+    page("index.html", "index.html",
+         totals={
+             "motions": len(records),
+             "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
+             "subjects": len(subjects), "objects": len(objects), "files": len(public),
+             "bytes": sum(f["bytes"] or 0 for f in public),
+         },
+         stats={q: describe([s[q] for s in subjects.values()])
+                for q in ("age_years", "height_m", "mass_kg")},
+         motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
+         fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
+    removed = writer.prune()
+    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(removed),
+                       tuple(failed))
+

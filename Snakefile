@@ -1,7 +1,8 @@
 # MotionDB workflow: raw captures → per-motion results → tables → index → site → release.
 from snakemake.utils import min_version, validate
 
-from motiondb.workflow import coerce_config
+from motiondb.options import default_config
+from motiondb.workflow import coerce_config, fill_defaults
 
 min_version("9.0")
 
@@ -10,7 +11,8 @@ configfile: "config/config.yaml"
 
 
 coerce_config(config, "config/schemas/config.yaml")  # --config values arrive as text
-validate(config, schema="config/schemas/config.yaml")
+fill_defaults(config, default_config())  # a --config section keeps the defaults it omits
+validate(config, schema="config/schemas/config.yaml", set_default=False)
 
 
 include: "rules/common.smk"

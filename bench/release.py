@@ -33,7 +33,7 @@ def _timed(function: Callable[[], T]) -> tuple[T, float]:
 
 def _build(results: Path, raw: Path, out: Path, cap: float) -> tuple[dict, dict[str, float]]:
     release, plan_s = _timed(lambda: plan_release(results, raw, part_max_mb=cap))
-    _, scan_s = _timed(lambda: check_private(release, load_gate(raw)))
+    _, scan_s = _timed(lambda: check_private(release, load_gate(raw / "subjects")))
     index, write_s = _timed(lambda: write_release(release, out))
     return index, {"plan": plan_s, "private scan": scan_s, "write": write_s}
 

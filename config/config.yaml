@@ -1,4 +1,5 @@
-# Workflow configuration (validated against config/schemas/config.yaml before any job runs).
+# Workflow configuration and its defaults, the one place they live (motiondb.options reads them;
+# validated against config/schemas/config.yaml before any job runs).
 
 # Raw dataset folder (layout in config/schemas/README.md). Empty: the bundled synthetic sample
 # dataset, generated deterministically into <results>/sample.

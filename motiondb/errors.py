@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 
@@ -29,6 +30,19 @@ class InputError(MotionDBError):
         if field:
             where = f"{where}: {field}"
         super().__init__(f"{where}: {problem}")
+
+
+class DatasetError(InputError):
+    """A file is unusable; `errors` holds every problem found (at least one)."""
+
+    def __init__(self, errors: Sequence[InputError]) -> None:
+        self.errors = tuple(errors)
+        first = self.errors[0]
+        if len(self.errors) == 1:
+            super().__init__(first.path, first.problem, field=first.field)
+        else:
+            listing = "\n".join(f"  {error}" for error in self.errors)
+            super().__init__(first.path, f"{len(self.errors)} problems:\n{listing}")
 
 
 class ModelError(MotionDBError):

@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
-from motiondb.raw.dataset import SUBJECTS_DIR, read_yaml
+from motiondb.raw.dataset import read_yaml
 
 MIN_TEXT_LENGTH = 3
 MIN_DIGITS = 5
@@ -137,12 +137,14 @@ def private_values_of(subject: str, private: Any) -> list[PrivateValue]:
     return found
 
 
-def private_values(raw_root: str | Path) -> list[PrivateValue]:
-    """Every subject's private values, read from the subject files as written: also from files
-    that fail validation or are not read for their name (``S01.yaml``, ``s01.yml``): their
-    private blocks are still private. Files whose links leave subjects/ are not read."""
+def private_values(subjects: str | Path) -> list[PrivateValue]:
+    """Every subject's private values, read from the raw dataset's subject files (``subjects``:
+    its ``subjects/`` folder) as written: also from files that fail validation or are not read
+    for their name (``S01.yaml``, ``s01.yml``): their private blocks are still private. Files
+    whose links leave the folder are not read. (The one place private values exist; every
+    public output is checked against them, wherever it is written.)"""
     found = []
-    folder = Path(raw_root) / SUBJECTS_DIR
+    folder = Path(subjects)
     candidates = sorted(folder.glob("*")) if folder.is_dir() else []
     for path in (p for p in candidates if p.suffix.lower() in (".yaml", ".yml")
                  and p.is_file() and p.resolve().is_relative_to(folder.resolve())):
@@ -407,10 +409,11 @@ def withheld_of(summary: Mapping) -> dict[str, str]:
             for entry in summary.get("withheld", [])}
 
 
-def load_gate(raw_root: str | Path, report: str | Path | None = None) -> Gate:
-    """The gate for a raw dataset: its private values, and the withheld files recorded in the
-    privacy report of the workflow (``reports/privacy.json``) when given."""
+def load_gate(subjects: str | Path, report: str | Path | None = None) -> Gate:
+    """The gate for a raw dataset: the private values of its subject files (``subjects``: its
+    ``subjects/`` folder), and the withheld files recorded in the privacy report of the
+    workflow (``reports/privacy.json``) when given."""
     withheld = {}
     if report is not None:
         withheld = json.loads(Path(report).read_text(encoding="utf-8"))["withheld"]
-    return Gate(private_values(raw_root), withheld)
+    return Gate(private_values(subjects), withheld)

@@ -5,8 +5,9 @@ Every per-motion job (ingest, reconstruct, analysis, video) runs its work throug
 a :class:`StageStatus` of ``failed`` with a message, the job writes its outputs (empty tables
 where the work failed) and exits normally, so the workflow goes on with the other motions and
 every dataset-wide step still runs. The status lands in ``<results>/motions/<id>/<stage>.json``
-(for ingestion: in ``ingest.json``), and the tables rule turns them into the ``motion_stages``
-table, the ``status``/``failed_stage``/``error`` columns of ``motions`` and the run report.
+(for ingestion: in its manifest, ``manifest.json``), and the tables rule turns them into the
+``motion_stages`` table, the ``status``/``failed_stage``/``error`` columns of ``motions`` and
+the run report.
 
 Messages are public (tables, site): local paths are written relative to the raw dataset
 (``raw/...``) and the results folder (``derived/...``) by :func:`public_message`.
@@ -27,8 +28,6 @@ from typing import TypeVar
 from motiondb.errors import MotionDBError
 from motiondb.files import write_atomic
 
-STAGES = ("ingest", "reconstruct", "analysis", "video")
-"""The per-motion stages, in the order their data flows."""
 STATUSES = ("ok", "failed", "skipped")
 STATUS_FORMAT = 1
 _NOT_THE_MOTIONS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
@@ -57,7 +56,7 @@ class StageStatus:
 
 
 def read_status(path: str | Path) -> StageStatus:
-    """A stage status file written by :func:`write_status` (or an ``ingest.json`` summary)."""
+    """A stage status file written by :func:`write_status` (or a motion's manifest)."""
     doc = json.loads(Path(path).read_text(encoding="utf-8"))
     stage = doc.get("stage", "ingest")
     return StageStatus(doc["motion_id"], stage, doc["status"], doc.get("error"))

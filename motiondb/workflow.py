@@ -77,6 +77,17 @@ def coerce_config(config: dict[str, Any], schema_path: str | Path) -> None:
     config.update(_typed(dict(config), schema))
 
 
+def fill_defaults(config: dict[str, Any], defaults: Mapping[str, Any]) -> None:
+    """Add, in place, every key of ``defaults`` (``config/config.yaml``, the one place defaults
+    live) that ``config`` lacks, at any depth: ``--config 'ik={"calibrate": true}'`` replaces
+    the whole ``ik`` section, and keeps the other ``ik`` defaults this way."""
+    for key, value in defaults.items():
+        if key not in config:
+            config[key] = value
+        elif isinstance(value, Mapping) and isinstance(config[key], dict) and value:
+            fill_defaults(config[key], value)
+
+
 # --- end of run ----------------------------------------------------------------------------
 
 

@@ -3,26 +3,20 @@
 
 rule analyse_motion:
     input:
-        summary=results("motions", "{motion}", "ingest.json"),
-        reconstruct_status=results("motions", "{motion}", "reconstruct.json"),
-        root_poses=results("motions", "{motion}", "root_poses.parquet"),
-        joint_angles=results("motions", "{motion}", "joint_angles.parquet"),
-        object_poses=results("motions", "{motion}", "object_poses.parquet"),
-        subject_calibration=results("motions", "{motion}", "subject_calibration.parquet"),
-        metadata=subject_and_object_files,
+        manifest=LAYOUT.manifest("{motion}"),
+        reconstruct_status=LAYOUT.status("{motion}", "reconstruct"),
+        **{name: LAYOUT.motion_table("{motion}", name)
+           for name in ("root_poses", "joint_angles", "object_poses", "subject_calibration")},
+        model=MODEL,
     output:
-        com=results("motions", "{motion}", "com.parquet"),
-        angular_momentum=results("motions", "{motion}", "angular_momentum.parquet"),
-        contacts=results("motions", "{motion}", "contacts.parquet"),
-        support_poses=results("motions", "{motion}", "support_poses.parquet"),
-        status=results("motions", "{motion}", "analysis.json"),
+        **motion_outputs("analysis"),
+        status=LAYOUT.status("{motion}", "analysis"),
     params:
-        raw=RAW,
-        timeout_s=config["limits"]["stage_timeout_s"],
+        timeout_s=OPTIONS.stage_timeout_s,
     log:
-        results("logs", "analysis", "{motion}.log"),
+        LAYOUT.log("analysis", "{motion}.log"),
     benchmark:
-        results("benchmarks", "analysis", "{motion}.tsv")
+        LAYOUT.benchmark("analysis", "{motion}.tsv")
     conda:
         "../environment.yml"
     script:

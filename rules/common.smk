@@ -1,12 +1,16 @@
-# Helpers shared by the rules: paths derived from the configuration and the motion list.
+# Helpers shared by the rules: the results layout (motiondb.layout), the typed options
+# (motiondb.options), the project's data files each job reads, and the motion list.
 import os
 import sys
 from functools import cache
 
+from motiondb.body.model import DEFAULT_MODEL
+from motiondb.layout import STAGES, TABLES, Layout, stage_tables
+from motiondb.options import from_config
 from motiondb.raw import dataset as raw_dataset
-from motiondb.body.markersets import known_ids, problems as marker_set_problems
-from motiondb.stage import STAGES
-from motiondb.taxonomy import load_tree
+from motiondb.raw.markersets import known_ids, problems as marker_set_problems
+from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
+from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
 
 
@@ -14,18 +18,25 @@ wildcard_constraints:
     motion=r"[a-z0-9](?:[a-z0-9_-]{0,62}[a-z0-9])?",
 
 
-def results(*parts):
-    """Path of a workflow output below the configured results folder."""
-    return os.path.join(config["results"], *parts)
-
-
+LAYOUT = Layout(config["results"])
+OPTIONS = from_config(config)
 SAMPLE = not config["raw"]
-RAW = results("sample") if SAMPLE else config["raw"]
+RAW = str(LAYOUT.sample) if SAMPLE else config["raw"]
+# The project's own data files, inputs of every job whose code reads them.
+MODEL = str(DEFAULT_MODEL)
+MARKER_SETS = sorted(str(p) for p in MARKERSET_DIR.glob("*.yaml"))
+TAXONOMY = str(DEFAULT_TREE_PATH)
+SCHEMAS = sorted(str(p) for p in SCHEMA_DIR.glob("*.yaml"))
 
 
 def raw(*parts):
     """Path inside the raw dataset."""
     return os.path.join(RAW, *parts)
+
+
+def motion_outputs(stage):
+    """The per-motion tables ``stage`` writes, by name, with the {motion} wildcard."""
+    return {name: LAYOUT.motion_table("{motion}", name) for name in stage_tables(stage)}
 
 
 def motion_ids():
@@ -71,48 +82,34 @@ def motion_inputs(wildcards):
     }
 
 
-def subject_and_object_files(wildcards):
-    """Subject, object and marker set files one motion's reconstruction reads (sizes, object
-    markers, the dataset's own marker sets)."""
-    return _entity_files(_motion_spec(wildcards.motion))
-
-
 def video_inputs(wildcards):
     """A motion's raw videos and their manual blur override files (those that exist)."""
     return [str(p) for p in _motion_spec(wildcards.motion).videos]
 
 
-INGESTED = (
-    "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
-)
-RECONSTRUCTED = (
-    "root_poses", "joint_angles", "fit_frames", "fit_summary", "object_poses",
-    "subject_calibration",
-)
-ANALYSED = ("com", "angular_momentum", "contacts", "support_poses")
-VIDEO = ("videos",)
-PER_MOTION = INGESTED + RECONSTRUCTED + ANALYSED + VIDEO
-TABLES = (
-    "institutions", "projects", "subjects", "anthropometrics", "objects", "object_markers",
-    "motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags", "files",
-    *PER_MOTION, "fit_quality",
-)
-
-
-def motion_summaries(wildcards):
-    """Every motion's ingestion summary."""
-    return [results("motions", m, "ingest.json") for m in motion_ids()]
+def motion_manifests(wildcards):
+    """Every motion's manifest (also its ingestion status)."""
+    return [LAYOUT.manifest(m) for m in motion_ids()]
 
 
 def motion_statuses(wildcards):
-    """Every motion's status files of the stages after ingestion (<stage>.json), stage by
-    stage (ingestion's status is in its summary)."""
-    return [results("motions", m, f"{stage}.json") for stage in STAGES[1:] for m in motion_ids()]
+    """Every motion's status files of the stages after ingestion, stage by stage."""
+    return [LAYOUT.status(m, stage) for stage in STAGES[1:] for m in motion_ids()]
 
 
 def motion_tables(wildcards):
     """Every motion's per-motion tables, table by table (all motions of a table together)."""
-    return [results("motions", m, f"{name}.parquet") for name in PER_MOTION for m in motion_ids()]
+    return [LAYOUT.motion_table(m, name) for stage in STAGES for name in stage_tables(stage)
+            for m in motion_ids()]
+
+
+def site_per_motion(wildcards):
+    """The results the motion pages and the player read: manifests, and the per-motion tables
+    of the capture, the reconstruction and the analysis they show."""
+    names = ("markers", "force_plates", "force_sensors", "imu", *stage_tables("reconstruct"),
+             *stage_tables("analysis"))
+    return [path for m in motion_ids()
+            for path in (LAYOUT.manifest(m), *(LAYOUT.motion_table(m, n) for n in names))]
 
 
 def metadata_files(wildcards):
@@ -124,15 +121,13 @@ def metadata_files(wildcards):
 def all_outputs(wildcards):
     """Every final output of the workflow."""
     return [
-        results("model", "mmm_report.json"),
-        results("model", "mmm.urdf"),
-        results("model", "mmm.osim"),
-        *[results("tables", f"{name}.parquet") for name in TABLES],
-        results("reports", "run.json"),
-        results("index", "motiondb.duckdb"),
-        *[results("motions", m, "motion.xml") for m in motion_ids()],
-        results("site", "index.html"),
-        *[results("motions", m, "video") for m in motion_ids()],
+        *[LAYOUT.model(name) for name in ("mmm_report.json", "mmm.urdf", "mmm.osim")],
+        *[LAYOUT.table(name) for name in TABLES],
+        LAYOUT.report("run.json"),
+        LAYOUT.index,
+        *[LAYOUT.mmm(m) for m in motion_ids()],
+        LAYOUT.site / "index.html",
+        *[LAYOUT.videos(m) for m in motion_ids()],
     ]
 
 
@@ -148,13 +143,13 @@ RESULTS_LOCK = []
 
 def start_run(log):
     """Before the first job: hold the results folder."""
-    RESULTS_LOCK.append(hold_results(results(), os.getcwd()))
+    RESULTS_LOCK.append(hold_results(LAYOUT.root, os.getcwd()))
 
 
 def finish_run(log):
     """After the last job: the summary; exit status 1 when a motion failed (the other
     outputs are complete)."""
-    text, failed = run_summary(results("reports", "run.json"))
+    text, failed = run_summary(LAYOUT.report("run.json"))
     if text:
         print(text, file=sys.stderr)
     if failed:
@@ -163,6 +158,6 @@ def finish_run(log):
 
 def report_error(log):
     """When a job failed (not a motion's recorded failure: a bug, a kill, the disk)."""
-    hint = disk_hint(results())
+    hint = disk_hint(LAYOUT.root)
     print("MotionDB: a job failed; the error is above and in the job's log below "
-          f"{results('logs')}" + (f"; {hint}" if hint else ""), file=sys.stderr)
+          f"{LAYOUT.log()}" + (f"; {hint}" if hint else ""), file=sys.stderr)

@@ -3,15 +3,16 @@
 
 rule index:
     input:
-        tables=[results("tables", f"{name}.parquet") for name in TABLES],
-        tree="taxonomy/motion_description_tree.yaml",
-        privacy=results("reports", "privacy.json"),
+        tables=[LAYOUT.table(name) for name in TABLES],
+        tree=TAXONOMY,
+        privacy=LAYOUT.report("privacy.json"),
+        metadata=metadata_files,
     output:
-        results("index", "motiondb.duckdb"),
+        LAYOUT.index,
     params:
-        raw=RAW,
+        private=raw("subjects"),
     log:
-        results("logs", "index.log"),
+        LAYOUT.log("index.log"),
     conda:
         "../environment.yml"
     script:

@@ -1,23 +1,21 @@
-# Per motion: validate the metadata, read the C3D file and videos, write per-motion tables.
+# Per motion: validate the metadata, read the C3D file and videos, write the manifest and the
+# per-motion tables of the capture. The one per-motion stage that reads the raw dataset.
 
 
 rule ingest_motion:
     input:
         unpack(motion_inputs),
+        schemas=SCHEMAS,
+        marker_sets=MARKER_SETS,
+        taxonomy=TAXONOMY,
     output:
-        summary=results("motions", "{motion}", "ingest.json"),
-        markers=results("motions", "{motion}", "markers.parquet"),
-        analog=results("motions", "{motion}", "analog.parquet"),
-        force_plates=results("motions", "{motion}", "force_plates.parquet"),
-        force_sensors=results("motions", "{motion}", "force_sensors.parquet"),
-        imu=results("motions", "{motion}", "imu.parquet"),
-        sensor_frames=results("motions", "{motion}", "sensor_frames.parquet"),
-        events=results("motions", "{motion}", "events.parquet"),
+        **motion_outputs("ingest"),
+        manifest=LAYOUT.manifest("{motion}"),
     params:
         raw=RAW,
-        timeout_s=config["limits"]["stage_timeout_s"],
+        timeout_s=OPTIONS.stage_timeout_s,
     log:
-        results("logs", "ingest", "{motion}.log"),
+        LAYOUT.log("ingest", "{motion}.log"),
     conda:
         "../environment.yml"
     script:

@@ -3,18 +3,16 @@
 
 rule model_exports:
     input:
-        model="config/model/mmm.yaml",
-        markers=expand("config/model/markersets/{name}.yaml", name=config["model"]["marker_set"]),
+        model=MODEL,
+        marker_sets=MARKER_SETS,
     output:
-        report=results("model", "mmm_report.json"),
-        urdf=results("model", "mmm.urdf"),
-        osim=results("model", "mmm.osim"),
+        report=LAYOUT.model("mmm_report.json"),
+        urdf=LAYOUT.model("mmm.urdf"),
+        osim=LAYOUT.model("mmm.osim"),
     params:
-        height_m=config["model"]["height_m"],
-        mass_kg=config["model"]["mass_kg"],
-        marker_set=config["model"]["marker_set"],
+        options=OPTIONS.model,
     log:
-        results("logs", "model_exports.log"),
+        LAYOUT.log("model_exports.log"),
     conda:
         "../environment.yml"
     script:

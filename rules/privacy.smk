@@ -1,20 +1,23 @@
 # The privacy gate (motiondb.privacy): the tables hold no subject's private value and nothing
 # that the visibility of its source withholds; the index and the site are built only after it
 # passed, and they, the site's files and the release's members are checked again as written.
+# The subjects' private values exist only in the raw dataset's subject files, which the gate
+# reads wherever it is applied (metadata_files).
 
 
 rule privacy:
     input:
-        tables=[results("tables", f"{name}.parquet") for name in TABLES],
-        summaries=motion_summaries,
+        tables=[LAYOUT.table(name) for name in TABLES],
+        manifests=motion_manifests,
         statuses=motion_statuses,
         metadata=metadata_files,
+        schemas=SCHEMAS,
     output:
-        results("reports", "privacy.json"),
+        LAYOUT.report("privacy.json"),
     params:
         raw=RAW,
     log:
-        results("logs", "privacy.log"),
+        LAYOUT.log("privacy.log"),
     conda:
         "../environment.yml"
     script:

@@ -3,27 +3,22 @@
 
 rule reconstruct_motion:
     input:
-        summary=results("motions", "{motion}", "ingest.json"),
-        markers=results("motions", "{motion}", "markers.parquet"),
-        sensor_frames=results("motions", "{motion}", "sensor_frames.parquet"),
-        metadata=subject_and_object_files,
+        manifest=LAYOUT.manifest("{motion}"),
+        markers=LAYOUT.motion_table("{motion}", "markers"),
+        sensor_frames=LAYOUT.motion_table("{motion}", "sensor_frames"),
+        model=MODEL,
+        marker_sets=MARKER_SETS,
     output:
-        root_poses=results("motions", "{motion}", "root_poses.parquet"),
-        joint_angles=results("motions", "{motion}", "joint_angles.parquet"),
-        fit_frames=results("motions", "{motion}", "fit_frames.parquet"),
-        fit_summary=results("motions", "{motion}", "fit_summary.parquet"),
-        object_poses=results("motions", "{motion}", "object_poses.parquet"),
-        subject_calibration=results("motions", "{motion}", "subject_calibration.parquet"),
-        mmm=results("motions", "{motion}", "motion.xml"),
-        status=results("motions", "{motion}", "reconstruct.json"),
+        **motion_outputs("reconstruct"),
+        mmm=LAYOUT.mmm("{motion}"),
+        status=LAYOUT.status("{motion}", "reconstruct"),
     params:
-        raw=RAW,
-        timeout_s=config["limits"]["stage_timeout_s"],
-        ik=config["ik"],
+        timeout_s=OPTIONS.stage_timeout_s,
+        options=OPTIONS.reconstruction,
     log:
-        results("logs", "reconstruct", "{motion}.log"),
+        LAYOUT.log("reconstruct", "{motion}.log"),
     benchmark:
-        results("benchmarks", "reconstruct", "{motion}.tsv")
+        LAYOUT.benchmark("reconstruct", "{motion}.tsv")
     conda:
         "../environment.yml"
     script:

@@ -9,30 +9,30 @@ from types import SimpleNamespace
 
 rule release:
     input:
-        tables=[results("tables", f"{name}.parquet") for name in TABLES],
-        mmm=lambda w: [results("motions", m, "motion.xml") for m in motion_ids()],
+        tables=[LAYOUT.table(name) for name in TABLES],
+        mmm=lambda w: [LAYOUT.mmm(m) for m in motion_ids()],
         files=lambda w: sorted({
             f
             for m in motion_ids()
             for f in motion_inputs(SimpleNamespace(motion=m)).get("files", [])
         }),
-        videos=lambda w: [results("motions", m, "video") for m in motion_ids()],
+        videos=lambda w: [LAYOUT.videos(m) for m in motion_ids()],
         metadata=metadata_files,
         taxonomy=sorted(glob.glob("taxonomy/*")),
+        model=MODEL,
         templates=sorted(glob.glob("config/release/*")),
-        privacy=results("reports", "privacy.json"),
+        privacy=LAYOUT.report("privacy.json"),
     output:
-        index=results("release", "release.json"),
-        sums=results("release", "SHA256SUMS"),
-        script=results("release", "release.js"),
+        index=LAYOUT.release / "release.json",
+        sums=LAYOUT.release / "SHA256SUMS",
+        script=LAYOUT.release / "release.js",
     params:
         raw=RAW,
-        part_max_mb=config["release"]["part_max_mb"],
-        date=config["release"]["date"],
+        options=OPTIONS.release,
     log:
-        results("logs", "release.log"),
+        LAYOUT.log("release.log"),
     benchmark:
-        results("benchmarks", "release.tsv")
+        LAYOUT.benchmark("release.tsv")
     conda:
         "../environment.yml"
     script:

@@ -3,11 +3,11 @@
 
 checkpoint sample_dataset:
     output:
-        directory(results("sample")),
+        directory(LAYOUT.sample),
     log:
-        results("logs", "sample_dataset.log"),
+        LAYOUT.log("sample_dataset.log"),
     benchmark:
-        results("benchmarks", "sample_dataset.tsv")
+        LAYOUT.benchmark("sample_dataset.tsv")
     conda:
         "../environment.yml"
     script:

@@ -4,19 +4,19 @@
 rule tables:
     input:
         metadata=metadata_files,
-        summaries=motion_summaries,
+        manifests=motion_manifests,
         statuses=motion_statuses,
         per_motion=motion_tables,
+        schemas=SCHEMAS,
+        taxonomy=TAXONOMY,
     output:
-        tables=[results("tables", f"{name}.parquet") for name in TABLES],
-        report=results("reports", "run.json"),
-        failures=results("reports", "failures.csv"),
+        tables=[LAYOUT.table(name) for name in TABLES],
+        report=LAYOUT.report("run.json"),
+        failures=LAYOUT.report("failures.csv"),
     params:
         raw=RAW,
-        names=TABLES,
-        per_motion=PER_MOTION,
     log:
-        results("logs", "tables.log"),
+        LAYOUT.log("tables.log"),
     conda:
         "../environment.yml"
     script:

@@ -3,20 +3,19 @@
 
 rule video_motion:
     input:
-        summary=results("motions", "{motion}", "ingest.json"),
+        manifest=LAYOUT.manifest("{motion}"),
         videos=video_inputs,
     output:
-        table=results("motions", "{motion}", "videos.parquet"),
-        folder=directory(results("motions", "{motion}", "video")),
-        status=results("motions", "{motion}", "video.json"),
+        table=LAYOUT.motion_table("{motion}", "videos"),
+        folder=directory(LAYOUT.videos("{motion}")),
+        status=LAYOUT.status("{motion}", "video"),
     params:
-        raw=RAW,
-        timeout_s=config["limits"]["stage_timeout_s"],
-        video=config.get("video", {}),
+        timeout_s=OPTIONS.stage_timeout_s,
+        options=OPTIONS.video,
     log:
-        results("logs", "video", "{motion}.log"),
+        LAYOUT.log("video", "{motion}.log"),
     benchmark:
-        results("benchmarks", "video", "{motion}.tsv")
+        LAYOUT.benchmark("video", "{motion}.tsv")
     conda:
         "../environment.yml"
     script:

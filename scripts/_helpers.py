@@ -7,6 +7,7 @@ import sys
 from collections.abc import Callable
 from typing import TypeVar
 
+from motiondb.layout import DERIVED_PREFIX, RAW_PREFIX
 from motiondb.stage import StageStatus, guarded
 
 T = TypeVar("T")
@@ -28,16 +29,20 @@ def configure_logging(snakemake) -> logging.Logger:
     return logger
 
 
-def motion_stage(snakemake, stage: str, work: Callable[[], T],
-                 log: logging.Logger) -> tuple[T | None, StageStatus]:
+def motion_stage(snakemake, stage: str, work: Callable[[], T], log: logging.Logger,
+                 raw_root: str | None = None) -> tuple[T | None, StageStatus]:
     """Run ``work`` as ``stage`` of the job's motion (``wildcards.motion``) with the rule's
     ``params.timeout_s``; failures come back as the status (see :func:`motiondb.stage.guarded`),
-    with paths below ``params.raw`` and ``params.results`` written as ``raw/`` and
-    ``derived/``."""
+    with paths below the raw dataset (``raw_root``, default ``params.raw``) and the results
+    folder written as ``raw/`` and ``derived/``."""
     return guarded(snakemake.wildcards.motion, stage, work, log,
-                   timeout_s=snakemake.params.timeout_s, roots=public_roots(snakemake))
+                   timeout_s=snakemake.params.timeout_s,
+                   roots=public_roots(snakemake, raw_root))
 
 
-def public_roots(snakemake) -> tuple[tuple[str, str], ...]:
-    """The local folders that public messages name as ``raw/`` and ``derived/``."""
-    return (snakemake.params.raw, "raw"), (snakemake.config["results"], "derived")
+def public_roots(snakemake, raw_root: str | None = None) -> tuple[tuple[str, str], ...]:
+    """The local folders that public messages name as ``raw/`` and ``derived/``: the raw
+    dataset (``raw_root``, default the rule's ``params.raw``; none when unknown) and the
+    results folder."""
+    raw = raw_root or getattr(snakemake.params, "raw", None)
+    return (*(((raw, RAW_PREFIX),) if raw else ()), (snakemake.config["results"], DERIVED_PREFIX))

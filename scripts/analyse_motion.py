@@ -1,19 +1,17 @@
 """Snakemake entry point: CoM, angular momentum, support contacts and poses of one motion."""
 
-import json
-from pathlib import Path
-
 import pyarrow.parquet as pq
 from _helpers import configure_logging, motion_stage
 
-from motiondb.analysis.analyse import ANALYSIS_TABLES, analyse_from_raw
+from motiondb.analysis.analyse import ANALYSIS_TABLES, analyse
 from motiondb.db import tables
+from motiondb.manifest import read_manifest
 from motiondb.stage import StageStatus, read_status, write_status
 
 log = configure_logging(snakemake)  # noqa: F821
-inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
-summary = json.loads(Path(inputs.summary).read_text())
-motion_id = summary["motion_id"]
+inputs, output = snakemake.input, snakemake.output  # noqa: F821
+manifest = read_manifest(inputs.manifest)
+motion_id = manifest.motion_id
 reconstructed = read_status(inputs.reconstruct_status)
 
 
@@ -22,14 +20,15 @@ def work():
         name: pq.read_table(inputs[name])
         for name in ("root_poses", "joint_angles", "object_poses", "subject_calibration")
     }
-    return analyse_from_raw(params.raw, summary, reconstruction)
+    return analyse(manifest, reconstruction)
 
 
 if reconstructed.status != "ok":
     done, status = None, StageStatus(motion_id, "analysis", "skipped",
                                      f"reconstruction {reconstructed.status}")
 else:
-    done, status = motion_stage(snakemake, "analysis", work, log)  # noqa: F821
+    done, status = motion_stage(snakemake, "analysis", work, log,  # noqa: F821
+                                raw_root=manifest.raw_root)
 produced, results = done or ({name: tables.empty(name) for name in ANALYSIS_TABLES}, [])
 for name in ANALYSIS_TABLES:
     tables.write_table(output[name], produced[name])

@@ -14,7 +14,7 @@ inputs, params = snakemake.input, snakemake.params  # noqa: F821
 target = Path(snakemake.output[0])  # noqa: F821
 tables = {Path(path).stem: Path(path) for path in inputs.tables}
 tree = load_tree(inputs.tree)
-gate = privacy.load_gate(params.raw, inputs.privacy)
+gate = privacy.load_gate(params.private, inputs.privacy)
 build_index(tables, tree, target,
             check=lambda built: privacy.require_clean(gate.check_duckdb(f"index/{target.name}",
                                                                         built)))

@@ -1,32 +1,32 @@
-"""Snakemake entry point: ingest one motion into its per-motion tables and summary."""
+"""Snakemake entry point: ingest one motion into its manifest and per-motion tables."""
 
-import json
+from dataclasses import replace
 
 from _helpers import configure_logging, motion_stage, public_roots
 
-from motiondb.body.markersets import dataset_marker_sets
-from motiondb.body.model import load_marker_sets
 from motiondb.db import tables
-from motiondb.files import write_atomic
-from motiondb.raw.dataset import DatasetError, load_object, load_subject
+from motiondb.errors import DatasetError
+from motiondb.manifest import write_manifest
+from motiondb.raw import markersets
+from motiondb.raw.dataset import load_object, load_subject
 from motiondb.raw.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
 from motiondb.stage import public_message
 from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821
 motion_id = snakemake.wildcards.motion  # noqa: F821
-params = snakemake.params  # noqa: F821
+inputs, params = snakemake.input, snakemake.params  # noqa: F821
 root = params.raw
 
 
 def work():
+    documents = markersets.dataset_documents(root)
     return ingest_motion(
         root,
         motion_id,
-        resolve_tag=load_tree().resolve,
-        marker_sets={name: s.labels for name, s in load_marker_sets().items()} | {
-            name: found if isinstance(found, DatasetError) else found.labels
-            for name, found in dataset_marker_sets(root).items()},
+        resolve_tag=load_tree(inputs.taxonomy).resolve,
+        marker_sets=markersets.labels(root),
+        documents={k: v for k, v in documents.items() if not isinstance(v, DatasetError)},
         object_model=lambda object_id: load_object(root, object_id),
         subject=lambda subject_id: load_subject(root, subject_id),
     )
@@ -36,15 +36,15 @@ result, status = motion_stage(snakemake, "ingest", work, log)  # noqa: F821
 result = result or failed_ingest(motion_id, status.error)
 for name in PER_MOTION_TABLES:
     tables.write_table(snakemake.output[name], result.tables[name])  # noqa: F821
-summary = result.summary()
+manifest = result.manifest
 roots = public_roots(snakemake)  # noqa: F821
-summary["error"] = summary["error"] and public_message(summary["error"], roots)
-summary["warnings"] = [public_message(w, roots) for w in summary["warnings"]]
-write_atomic(snakemake.output.summary, json.dumps(summary, indent=1) + "\n")  # noqa: F821
-for warning in result.warnings:
+manifest = replace(manifest, error=manifest.error and public_message(manifest.error, roots),
+                   warnings=tuple(public_message(w, roots) for w in manifest.warnings))
+write_manifest(snakemake.output.manifest, manifest)  # noqa: F821
+for warning in manifest.warnings:
     log.warning("motion %s: %s", motion_id, warning)
-if result.status == "ok":
-    log.info("motion %s: ok, %d frames at %.0f Hz, %d warnings", motion_id, result.n_frames,
-             result.rate_hz, len(result.warnings))
+if manifest.ok:
+    log.info("motion %s: ok, %d frames at %.0f Hz, %d warnings", motion_id, manifest.n_frames,
+             manifest.rate_hz, len(manifest.warnings))
 else:
-    log.error("motion %s: FAILED: %s", motion_id, result.error)
+    log.error("motion %s: FAILED: %s", motion_id, manifest.error)

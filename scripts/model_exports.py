@@ -11,9 +11,9 @@ from motiondb.formats.osim import to_osim
 from motiondb.formats.urdf import to_urdf
 
 log = configure_logging(snakemake)  # noqa: F821
-params = snakemake.params  # noqa: F821
-body = scale(load_model(), params.height_m, params.mass_kg)
-markers = load_marker_sets()[params.marker_set]
+options = snakemake.params.options  # noqa: F821  (motiondb.options.ModelExport)
+body = scale(load_model(snakemake.input.model), options.height_m, options.mass_kg)  # noqa: F821
+markers = load_marker_sets()[options.marker_set]
 out = snakemake.output  # noqa: F821
 write_atomic(out.report, json.dumps(model_report(body), indent=2) + "\n")
 write_atomic(out.urdf, to_urdf(body, markers))

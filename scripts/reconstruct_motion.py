@@ -1,39 +1,36 @@
 """Snakemake entry point: reconstruct one motion (subjects by IK, objects as 6-D poses)."""
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pyarrow.parquet as pq
 from _helpers import configure_logging, motion_stage
 
 from motiondb.db import tables
 from motiondb.formats.mmm import write_mmm
-from motiondb.recon.ik import IKOptions
-from motiondb.recon.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_from_raw
+from motiondb.manifest import read_manifest
+from motiondb.recon.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_motion
 from motiondb.stage import StageStatus, write_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
-ik = params.ik
-options = IKOptions(solver=ik["solver"], joint_set=ik["joint_set"], weights=ik["marker_weights"])
-summary = json.loads(Path(inputs.summary).read_text())
-motion_id = summary["motion_id"]
+options = params.options  # motiondb.options.Reconstruction
+manifest = read_manifest(inputs.manifest)
+motion_id = manifest.motion_id
 
 
 def work():
-    produced, motions, fits = reconstruct_from_raw(
-        params.raw, summary, pq.read_table(inputs.markers), options, ik["calibrate"],
-        ik["object_max_gap_s"], pq.read_table(inputs.sensor_frames),
+    produced, motions, fits = reconstruct_motion(
+        manifest, pq.read_table(inputs.markers), options.ik, options.calibrate,
+        options.object_max_gap_s, pq.read_table(inputs.sensor_frames),
     )
     write_mmm(output.mmm, motions)
     return produced, fits
 
 
-if summary["status"] != "ok":
+if not manifest.ok:
     done, status = None, StageStatus(motion_id, "reconstruct", "skipped", "ingestion failed")
 else:
-    done, status = motion_stage(snakemake, "reconstruct", work, log)  # noqa: F821
+    done, status = motion_stage(snakemake, "reconstruct", work, log,  # noqa: F821
+                                raw_root=manifest.raw_root)
 produced, fits = done or ({name: tables.empty(name) for name in RECONSTRUCTION_TABLES}, [])
 if done is None:
     write_mmm(output.mmm, [])

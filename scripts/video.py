@@ -1,6 +1,5 @@
 """Snakemake entry point: anonymised web videos, posters and thumbnails of one motion."""
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,39 +9,39 @@ from _helpers import configure_logging, motion_stage, public_roots
 from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.files import sha256
+from motiondb.layout import Layout
+from motiondb.manifest import read_manifest
 from motiondb.media import anonymise
-from motiondb.media.publish import WebSettings, motion_videos, video_status
+from motiondb.media.publish import motion_videos, video_status
 from motiondb.stage import StageStatus, public_message, write_status
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, output, params = snakemake.input, snakemake.output, snakemake.params  # noqa: F821
 cv2.setNumThreads(1)
-options = dict(params.video)
-web = WebSettings(**{k: options.pop(k) for k in ("max_size_px", "thumbnails") if k in options})
-face_model = options.pop("face_model", "") or None
-if "detect_short_sides_px" in options:  # a YAML list; Settings holds a tuple
-    options["detect_short_sides_px"] = tuple(options["detect_short_sides_px"])
-summary = json.loads(Path(inputs.summary).read_text())
-motion_id = summary["motion_id"]
+options = params.options  # motiondb.options.Video
+manifest = read_manifest(inputs.manifest)
+motion_id = manifest.motion_id
+layout = Layout(snakemake.config["results"])  # noqa: F821
 
 
 def work():
     try:
-        detector = anonymise.FaceDetector(anonymise.find_model(face_model),
-                                          anonymise.Settings(**options))
+        detector = anonymise.FaceDetector(anonymise.find_model(options.face_model or None),
+                                          options.anonymise)
     except MotionDBError as exc:  # no video of this motion is published; the workflow goes on
         detector = anonymise.DetectorUnavailable(str(exc))
     Path(output.folder).mkdir(parents=True, exist_ok=True)
-    return motion_videos(params.raw, summary, output.folder, detector, web)
+    return motion_videos(manifest, output.folder, detector, options.web)
 
 
-if summary["status"] != "ok":
+if not manifest.ok:
     rows, status = [], StageStatus(motion_id, "video", "skipped", "ingestion failed")
     Path(output.folder).mkdir(parents=True, exist_ok=True)
 else:
-    rows, status = motion_stage(snakemake, "video", work, log)  # noqa: F821
+    rows, status = motion_stage(snakemake, "video", work, log,  # noqa: F821
+                                raw_root=manifest.raw_root)
     Path(output.folder).mkdir(parents=True, exist_ok=True)
-    roots = public_roots(snakemake)  # noqa: F821
+    roots = public_roots(snakemake, manifest.raw_root)  # noqa: F821
     for row in rows or []:
         row["error"] = row.get("error") and public_message(row["error"], roots)
     status = video_status(motion_id, rows) if rows is not None else status
@@ -52,7 +51,7 @@ tables.write_table(output.table, tables.to_arrow("videos", columns))
 published = {r["sha256"] for r in rows or [] if r.get("path")}
 internal = sorted(p for p in (Path(output.folder) / "internal").rglob("*") if p.is_file())
 withheld = tuple(
-    {"path": f"derived/motions/{motion_id}/video/{p.relative_to(output.folder)}", "sha256": digest}
+    {"path": layout.public(p), "sha256": digest}
     for p in internal if (digest := sha256(p)) not in published
 )
 write_status(output.status, replace(status, withheld=withheld))

@@ -13,11 +13,12 @@ import pyarrow.parquet as pq
 import pytest
 
 from motiondb.analysis import mechanics
-from motiondb.analysis.analyse import analyse_motion, mmm_configurations
+from motiondb.analysis.analyse import analyse, analyse_motion, mmm_configurations
 from motiondb.body.kinematics import build
 from motiondb.body.model import ROOT_JOINTS, load_model, scale
 from motiondb.db import tables
 from motiondb.formats.mmm import read_mmm
+from motiondb.manifest import Manifest
 from motiondb.sample import writer
 
 RATE = writer.RATE_HZ
@@ -148,9 +149,8 @@ def _motion_tables(take: writer.Take) -> dict[str, pa.Table]:
 
 def _analyse(take: writer.Take) -> dict[str, pa.Table]:
     n = len(take.subjects[0].synthesis.times)
-    summary = {"status": "ok", "rate_hz": RATE, "n_frames": n}
     models = {s.subject: s.kin.body for s in take.subjects}
-    out, _ = analyse_motion(take.motion_id, summary, _motion_tables(take), models, {})
+    out, _ = analyse_motion(take.motion_id, RATE, n, _motion_tables(take), models, {})
     return out
 
 
@@ -241,15 +241,14 @@ def test_com_velocity_matches_com_differences(walk) -> None:
 
 def test_failed_or_unfitted_motions_give_empty_or_unknown_rows(walk) -> None:
     models = {s.subject: s.kin.body for s in walk[0].subjects}
-    empty, _ = analyse_motion("x", {"status": "failed"}, {}, models, {})
+    empty, _ = analyse(Manifest("x", "failed"), {})
     assert all(t.num_rows == 0 and t.schema == tables.TABLES[n].schema for n, t in empty.items())
     recon = _motion_tables(walk[0])
     root = recon["root_poses"]
     x = root["x_m"].to_numpy().copy()
     x[200:230] = np.nan
     recon["root_poses"] = root.set_column(root.schema.get_field_index("x_m"), "x_m", pa.array(x))
-    summary = {"status": "ok", "rate_hz": RATE, "n_frames": len(x)}
-    out, _ = analyse_motion("walk_slow", summary, recon, models, {})
+    out, _ = analyse_motion("walk_slow", RATE, len(x), recon, models, {})
     poses = out["support_poses"].to_pandas()
     unknown = poses[poses.kind == "unknown"]
     assert unknown[["start_frame", "end_frame"]].values.tolist() == [[200, 229]]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import itertools
 import struct
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import av
 import cv2
@@ -17,6 +17,7 @@ from PIL import Image
 from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.media import anonymise, publish
+from motiondb.raw.dataset import blur_overrides_of
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
 FACES = Path(__file__).parent / "data" / "reference_video_faces.yaml"
@@ -86,7 +87,7 @@ def test_tracking_splits_long_gaps_and_clips():
 
 def test_overrides_add_and_remove(tmp_path):
     video = tmp_path / "cam1.mp4"
-    path = anonymise.override_path(video)
+    path = video.with_name(blur_overrides_of(PurePosixPath(video.name)).name)
     assert path.name == "cam1.blur.yaml"
     path.write_text(
         "add:\n  - {frames: [2, 3], box: [10, 20, 30, 40]}\n"

@@ -14,10 +14,9 @@ from typing import Any
 import pytest
 import yaml
 
-from motiondb.errors import InputError
+from motiondb.errors import DatasetError, InputError
 from motiondb.raw.dataset import (
     ANTHROPOMETRIC_NAMES,
-    DatasetError,
     FileKind,
     ObjectKind,
     Sex,

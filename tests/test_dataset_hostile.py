@@ -19,8 +19,8 @@ import pytest
 import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
+from motiondb.errors import DatasetError
 from motiondb.raw.dataset import (
-    DatasetError,
     load_dataset,
     load_motion,
     load_object,

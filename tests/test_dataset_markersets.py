@@ -10,13 +10,15 @@ import numpy as np
 import pytest
 import yaml
 
-from motiondb.body.markersets import dataset_marker_sets, known_ids, resolve
+from motiondb.body.markersets import resolve
 from motiondb.body.model import load_marker_sets
 from motiondb.commands import validate
-from motiondb.raw.dataset import DatasetError, load_motion, load_object, load_subject
+from motiondb.errors import DatasetError
+from motiondb.raw.dataset import load_motion, load_object, load_subject
 from motiondb.raw.ingest import ingest_motion
+from motiondb.raw.markersets import dataset_documents, known_ids, labels
 from motiondb.recon.ik import IKOptions
-from motiondb.recon.reconstruct import reconstruct_from_raw
+from motiondb.recon.reconstruct import reconstruct_motion
 from motiondb.sample.writer import write_scale_sample
 from motiondb.taxonomy import load_tree
 
@@ -77,10 +79,10 @@ def _dataset(root: Path, c3d: Path, marker_set: dict, name: str = "opensim_gait"
 
 
 def _ingest(root: Path):
-    sets = {n: s.labels for n, s in load_marker_sets().items()} | {
-        n: s if isinstance(s, DatasetError) else s.labels
-        for n, s in dataset_marker_sets(root).items()}
-    return ingest_motion(root, "walk_00000", resolve_tag=load_tree().resolve, marker_sets=sets,
+    documents = {n: d for n, d in dataset_documents(root).items()
+                 if not isinstance(d, DatasetError)}
+    return ingest_motion(root, "walk_00000", resolve_tag=load_tree().resolve,
+                         marker_sets=labels(root), documents=documents,
                          object_model=lambda o: load_object(root, o),
                          subject=lambda s: load_subject(root, s))
 
@@ -92,7 +94,7 @@ def walking(shared_data: Path, tmp_path_factory: pytest.TempPathFactory) -> Path
 
 
 def test_the_dataset_marker_set_is_placed_on_the_model(walking: Path) -> None:
-    (gait,) = resolve(walking, ["opensim_gait"]).values()
+    (gait,) = resolve(["opensim_gait"], dataset_documents(walking)).values()
     kit = {m.name: m for m in load_marker_sets()["kit"].markers}
     placed = {m.name: m for m in gait.markers}
     assert len(placed) == 44 and set(known_ids(walking)) >= {"kit", "cmu", "opensim_gait"}
@@ -103,18 +105,18 @@ def test_the_dataset_marker_set_is_placed_on_the_model(walking: Path) -> None:
 
 def test_opensim_gait_markers_are_reconstructed(walking: Path) -> None:
     ingested = _ingest(walking)
-    assert ingested.status == "ok", ingested.error
-    summary = ingested.summary()
-    (subject,) = [e for e in summary["entities"] if e["kind"] == "subject"]
-    assert subject["n_markers"] == 44 and subject["detected_marker_set"] == "opensim_gait"
-    assert not [w for w in ingested.warnings if "not in opensim_gait" in w or "missing" in w]
+    manifest = ingested.manifest
+    assert manifest.ok, manifest.error
+    (subject,) = manifest.subjects
+    assert subject.n_markers == 44 and subject.detected_marker_set == "opensim_gait"
+    assert subject.marker_set_file == "raw/markersets/opensim_gait.yaml"
+    assert not [w for w in manifest.warnings if "not in opensim_gait" in w or "missing" in w]
     markers = ingested.tables["markers"]
     seen = markers.to_pandas().dropna(subset=["x_m"]).groupby("frame").size()
     fittable = int((seen >= 22).sum())  # the walker enters and leaves the capture volume
     errors = {}
     for calibrate in (False, True):
-        produced, _, fits = reconstruct_from_raw(str(walking), summary, markers, IKOptions(),
-                                                 calibrate)
+        produced, _, fits = reconstruct_motion(manifest, markers, IKOptions(), calibrate)
         (fit,) = fits
         assert fit.fit.fitted.sum() >= 0.95 * fittable > 500
         held_out = np.ones(len(fit.fit.fitted), bool)
@@ -135,12 +137,15 @@ def test_marker_set_problems_fail_only_the_motions_naming_it(tmp_path: Path) -> 
     write_scale_sample(tmp_path / "src", 1, seconds=0.3)
     source = tmp_path / "src" / "motions" / "walk_00000" / "walk_00000.c3d"
     _dataset(root, source, broken, name="lab_set")
-    ingested = _ingest(root)
-    assert ingested.status == "failed"
-    assert "markersets/lab_set.yaml: markers.RASI.landmark: expected a landmark of the model" \
-        in ingested.error and "did you mean 'RASI'" in ingested.error
+    ingested = _ingest(root)  # the labels are fine; the places fail reconstruction
+    assert ingested.manifest.ok, ingested.manifest.error
+    with pytest.raises(DatasetError) as failure:
+        reconstruct_motion(ingested.manifest, ingested.tables["markers"], IKOptions())
+    error = str(failure.value)
+    assert "raw/markersets/lab_set.yaml: markers.RASI.landmark: expected a landmark of the " \
+           "model" in error and "did you mean 'RASI'" in error
     assert "markers.X.segment: expected a segment of the MMM model, found 'r_thig'; did you " \
-           "mean 'r_thigh'" in ingested.error
+           "mean 'r_thigh'" in error
     report = validate.check(root)
     assert report.status == "problems"
     assert any(p.field == "markers.X.segment" for p in report.problems)
@@ -150,6 +155,6 @@ def test_marker_set_problems_fail_only_the_motions_naming_it(tmp_path: Path) -> 
     with pytest.raises(DatasetError, match="did you mean 'lab_set'"):
         load_motion(root, "walk_00000", marker_sets=known_ids(root))
     (root / "markersets" / "kit.yaml").write_text(yaml.safe_dump(OPENSIM_GAIT))
-    assert "one of MotionDB's marker sets" in str(dataset_marker_sets(root)["kit"])
+    assert "one of MotionDB's marker sets" in str(dataset_documents(root)["kit"])
     (root / "markersets" / "bad.yaml").write_text("markers: {A: {landmark: C7, offset: 3}}\n")
-    assert "markers.A" in str(dataset_marker_sets(root)["bad"])
+    assert "markers.A" in str(dataset_documents(root)["bad"])

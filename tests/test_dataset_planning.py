@@ -12,8 +12,8 @@ import pytest
 import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
+from motiondb.errors import DatasetError
 from motiondb.raw.dataset import (
-    DatasetError,
     definition_files,
     layout_problems,
     load_dataset,

@@ -164,7 +164,7 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
     table = motions.set_column(motions.schema.get_field_index("comment"), "comment",
                                [comments])
     pq.write_table(table, copy / "tables" / "motions.parquet")
-    gate = load_gate(raw, copy / "reports" / "privacy.json")
+    gate = load_gate(raw / "subjects", copy / "reports" / "privacy.json")
     tables = {p.stem: p for p in (copy / "tables").glob("*.parquet")}
     (finding,) = check_tables(gate, tables)
     assert str(finding) == ("tables/motions.parquet: column comment, row 0 "

@@ -94,7 +94,7 @@ def test_labels_matching_no_marker_set_say_so_without_none() -> None:
     assert "subject s01: declared marker set 'cmu' but the labels match no known marker set" in (
         warnings)
     assert not any("None" in w for w in warnings)
-    assert facts[0]["detected_marker_set"] is None  # JSON null in ingest.json, not a message
+    assert facts[0]["detected_marker_set"] is None  # null in the manifest, not a message
 
 
 # --------------------------------------------------------------------------- real files

@@ -140,7 +140,7 @@ def test_private_values_are_read_as_written(tmp_path: Path) -> None:
         "sex: female\nheight: 1.6\nmass: 50\nprivate:\n  born: 1990-05-12\n  ids: [123456, 'x']\n"
         "  name: Zoë\n")
     (tmp_path / "subjects" / "s02.yaml").write_text("height: 175\nprivate: {name: Bad File}\n")
-    found = {(v.subject, v.field) for v in private_values(tmp_path)}
+    found = {(v.subject, v.field) for v in private_values(tmp_path / "subjects")}
     assert found == {("s01", "private.born"), ("s01", "private.ids[0]"), ("s01", "private.name"),
                      ("s02", "private.name")}  # an invalid subject file's values stay private
 
@@ -158,8 +158,9 @@ def test_a_public_c3d_naming_a_subject_fails_its_motion(tmp_path: Path) -> None:
         marker_sets={n: s.labels for n, s in load_marker_sets().items()},
         object_model=lambda o: load_object(tmp_path, o),
         subject=lambda s: load_subject(tmp_path, s))
-    assert result.status == "failed" and result.spec is None
-    assert result.error == ("privacy gate: motions/walk_00000/walk_00000.c3d: contains subject "
-                            "s01's private.email; not publishable")
-    assert {w["path"] for w in result.withheld} == {"raw/motions/walk_00000/walk_00000_cam1.mp4"}
+    assert result.manifest.status == "failed" and result.manifest.subjects == ()
+    assert result.manifest.error == ("privacy gate: motions/walk_00000/walk_00000.c3d: contains "
+                                     "subject s01's private.email; not publishable")
+    assert {w["path"] for w in result.manifest.withheld} == {
+        "raw/motions/walk_00000/walk_00000_cam1.mp4"}
     assert np.all([t.num_rows == 0 for t in result.tables.values()])

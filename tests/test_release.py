@@ -226,7 +226,7 @@ def test_no_private_subject_values_anywhere(unpacked: Path, workflow_results: Pa
 
 def test_release_gate_finds_private_values(workflow_results: Path) -> None:
     raw = workflow_results / "sample"
-    gate = load_gate(raw)
+    gate = load_gate(raw / "subjects")
     assert {(v.subject, v.field) for v in gate.values} >= {("s01", "private.name"),
                                                             ("s02", "private.email")}
     sink = pa.BufferOutputStream()

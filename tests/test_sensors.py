@@ -48,7 +48,7 @@ def test_resampling_keeps_slow_signals_and_averages_fast_ones() -> None:
 
 def test_push_sensor_and_imu_of_the_sample(sample_dataset: Path) -> None:
     result = _ingest(sample_dataset, "push_recovery")
-    assert result.status == "ok"
+    assert result.manifest.ok
     analog = result.tables["analog"].to_pandas()
     forces = result.tables["force_sensors"].to_pandas()
     assert set(forces.sensor) == {"Push"}
@@ -60,10 +60,10 @@ def test_push_sensor_and_imu_of_the_sample(sample_dataset: Path) -> None:
     assert set(zip(frames.kind, frames.source, strict=True)) == {
         ("force_sensor", "Push"), ("imu", "IMU")}
     fy = frames[(frames.source == "Push") & (frames.quantity == "fy_n")].sort_values("frame")
-    assert len(fy) == result.n_frames
+    assert len(fy) == result.manifest.n_frames
     # independent check: the mean of the analog samples around each frame time
     times = analog[analog.channel == "Push.Fy"].sort_values("sample").time_s.to_numpy()
-    half = 0.5 / result.rate_hz
+    half = 0.5 / result.manifest.rate_hz
     for frame in (50, 150, 250):
         t = fy.time_s.iloc[frame]
         window = push_y[(times >= t - half - 1e-9) & (times < t + half - 1e-9)]
@@ -80,7 +80,7 @@ def test_force_plates_resampled_per_plate(sample_dataset: Path) -> None:
     fz = frames[(frames.source == "plate1") & (frames.quantity == "fz_n")].value
     raw = plates[plates.plate == 1].fz_n
     # the per-frame series keeps the plate's impulse (∫ Fz dt) within 1 %
-    impulse_frames = fz.sum() / result.rate_hz
+    impulse_frames = fz.sum() / result.manifest.rate_hz
     impulse_raw = raw.sum() * (plates.time_s.iloc[1] - plates.time_s.iloc[0])
     assert impulse_frames == pytest.approx(impulse_raw, rel=0.01)
     assert raw.max() > 400.0

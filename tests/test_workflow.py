@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -11,10 +12,12 @@ import pytest
 import yaml
 from conftest import snakemake
 
+from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.tables import TABLES
 from motiondb.files import sha256
 from motiondb.formats.mmm import read_mmm
 from motiondb.sample.writer import SUBJECTS
+from motiondb.taxonomy import DEFAULT_TREE_PATH
 
 
 def _table(results: Path, name: str):
@@ -105,6 +108,30 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
         "all", "analyse_motion", "index", "ingest_motion", "privacy", "reconstruct_motion",
         "site", "tables", "video_motion",
     ]
+
+
+@pytest.mark.parametrize("data_file, reruns", [
+    (DEFAULT_MODEL, {"model_exports", "reconstruct_motion", "analyse_motion", "tables",
+                     "privacy", "index", "site", "all"}),
+    (DEFAULT_TREE_PATH, {"ingest_motion", "tables", "privacy", "index", "site",
+                         "reconstruct_motion", "analyse_motion", "video_motion", "all"}),
+])
+def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_file: Path,
+                                                  reruns: set[str]) -> None:
+    """The project's data files are declared inputs: a newer model reruns the exports, every
+    reconstruction and what follows, and no ingestion or video job; a newer taxonomy reruns
+    ingestion (tags are resolved there) and so everything after it."""
+    before = data_file.stat()
+    try:
+        os.utime(data_file, (before.st_atime, before.st_mtime + 3600))
+        jobs = _planned_jobs(workflow_results)
+    finally:
+        os.utime(data_file, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert {rule for rule, _ in jobs} == reruns
+    per_motion = [rule for rule, w in jobs if w]
+    motions = len(list((workflow_results / "motions").iterdir()))
+    assert len(per_motion) == motions * len(reruns & {"ingest_motion", "reconstruct_motion",
+                                                      "analyse_motion", "video_motion"})
 
 
 def test_reconstruction_tables_and_mmm_files(workflow_results: Path) -> None:

@@ -5,62 +5,53 @@ additionalProperties: false
 properties:
   raw:
     type: string
-    default: ""
     description: raw dataset folder; empty for the bundled synthetic sample dataset
   results:
     type: string
     minLength: 1
-    default: results
     description: folder that receives every output of the workflow
   model:
     type: object
     additionalProperties: false
     properties:
-      height_m: {type: number, minimum: 0.3, maximum: 3.0, default: 1.75, description: "reference subject height, m"}
-      mass_kg: {type: number, minimum: 1, maximum: 500, default: 70.0, description: "reference subject mass, kg"}
-      marker_set: {type: string, default: kit, description: "marker set exported with the model"}
-    default: {}
+      height_m: {type: number, minimum: 0.3, maximum: 3.0, description: "reference subject height, m"}
+      mass_kg: {type: number, minimum: 1, maximum: 500, description: "reference subject mass, kg"}
+      marker_set: {type: string, description: "marker set exported with the model"}
   ik:
     type: object
     additionalProperties: false
     properties:
-      solver: {enum: [lm, subplex], default: lm, description: "inverse kinematics solver"}
-      joint_set: {type: string, default: markers, description: "joint set fitted besides the root"}
-      calibrate: {type: boolean, default: false, description: "calibrate each subject's model to its markers"}
-      object_max_gap_s: {type: number, minimum: 0, default: 0.1, description: "object pose gaps up to this long (s) are interpolated"}
+      solver: {enum: [lm, subplex], description: "inverse kinematics solver"}
+      joint_set: {type: string, description: "joint set fitted besides the root"}
+      calibrate: {type: boolean, description: "calibrate each subject's model to its markers"}
+      object_max_gap_s: {type: number, minimum: 0, description: "object pose gaps up to this long (s) are interpolated"}
       marker_weights:
         type: object
         additionalProperties: {type: number, exclusiveMinimum: 0}
-        default: {}
         description: "per-marker weights of the IK objective (default 1)"
-    default: {}
   video:
     type: object
     additionalProperties: false
     properties:
-      max_size_px: {type: integer, minimum: 16, default: 1280, description: "longest side of the web transcode, px"}
-      thumbnails: {type: integer, minimum: 1, maximum: 64, default: 8, description: "frames in the thumbnail strip"}
+      max_size_px: {type: integer, minimum: 16, description: "longest side of the web transcode, px"}
+      thumbnails: {type: integer, minimum: 1, maximum: 64, description: "frames in the thumbnail strip"}
       detect_short_sides_px:
         type: array
         items: {type: integer, minimum: 64}
         minItems: 1
-        default: [384]
         description: "short sides of the frames the face detector sees (one pass each), px"
-      detect_every: {type: integer, minimum: 1, default: 2, description: "run the face detector on every n-th frame"}
-      follow_frames: {type: integer, minimum: 0, default: 30, description: "frames a face is followed before / after a detection"}
-      face_model: {type: string, default: "", description: "CenterFace ONNX file; empty: the one of the installed deface package"}
-    default: {}
+      detect_every: {type: integer, minimum: 1, description: "run the face detector on every n-th frame"}
+      follow_frames: {type: integer, minimum: 0, description: "frames a face is followed before / after a detection"}
+      face_model: {type: string, description: "CenterFace ONNX file; empty: the one of the installed deface package"}
   limits:
     type: object
     additionalProperties: false
     properties:
-      stage_timeout_s: {type: number, minimum: 0, default: 7200, description: "time limit of one motion's stage (ingest, reconstruct, analysis, video), s; past it the stage is that motion's failure; 0: none"}
-    default: {}
+      stage_timeout_s: {type: number, minimum: 0, description: "time limit of one motion's stage (ingest, reconstruct, analysis, video), s; past it the stage is that motion's failure; 0: none"}
   release:
     type: object
     additionalProperties: false
     properties:
-      part_max_mb: {type: number, exclusiveMinimum: 0, default: 2000, description: "size cap of each data archive, MB (10^6 bytes)"}
-      date: {type: string, pattern: '^(\d{4}-\d{2}-\d{2})?$', default: "", description: "release date YYYY-MM-DD; empty: the day of SOURCE_DATE_EPOCH, else of the build (UTC)"}
-    default: {}
+      part_max_mb: {type: number, exclusiveMinimum: 0, description: "size cap of each data archive, MB (10^6 bytes)"}
+      date: {type: string, pattern: '^(\d{4}-\d{2}-\d{2})?$', description: "release date YYYY-MM-DD; empty: the day of SOURCE_DATE_EPOCH, else of the build (UTC)"}
 required: [raw, results, model, ik]

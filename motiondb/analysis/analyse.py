@@ -24,9 +24,10 @@ from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS, BodyModel
 from motiondb.db import tables
 from motiondb.formats.mmm import MMMMotion
-from motiondb.raw.dataset import load_object, load_subject
+from motiondb.layout import stage_tables
+from motiondb.manifest import Manifest
 
-ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
+ANALYSIS_TABLES = stage_tables("analysis")
 
 
 @dataclass(frozen=True)
@@ -63,10 +64,12 @@ def configurations(
 
 
 def environment_boxes(
-    object_poses: pa.Table, meshes: Mapping[str, np.ndarray], n_frames: int
+    object_poses: pa.Table, meshes: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    n_frames: int,
 ) -> list[mechanics.Box]:
-    """Support boxes of the environment objects (``meshes``: object id → mesh vertices) posed
-    per frame by the reconstructed object poses (NaN frames: not tracked)."""
+    """Support boxes of the environment objects (``meshes``: object id → bounds (low, high) of
+    its mesh's vertices) posed per frame by the reconstructed object poses (NaN frames: not
+    tracked)."""
     boxes = []
     for object_id in sorted(meshes):
         rows = object_poses.filter(pc.equal(object_poses["object_id"], object_id))
@@ -78,7 +81,7 @@ def environment_boxes(
             if np.isfinite(rpy).all():
                 rotation[frame] = pin.rpy.rpyToMatrix(*rpy)
                 translation[frame] = (rows["x_m"][k], rows["y_m"][k], rows["z_m"][k])
-        centre, half = mechanics.mesh_box(meshes[object_id])
+        centre, half = mechanics.mesh_box(*meshes[object_id])
         boxes.append(mechanics.Box(object_id, centre, half, rotation, translation))
     return boxes
 
@@ -169,57 +172,49 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
 
 def analyse_motion(
     motion_id: str,
-    summary: Mapping,
+    rate_hz: float,
+    n_frames: int,
     reconstruction: Mapping[str, pa.Table],
     models: Mapping[str, BodyModel],
-    meshes: Mapping[str, np.ndarray],
+    meshes: Mapping[str, tuple[Sequence[float], Sequence[float]]],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
 ) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
-    """All analysis tables of one motion from its reconstruction tables (``root_poses``,
-    ``joint_angles``, ``object_poses``), its subjects' models and its environment meshes."""
+    """All analysis tables of one motion of ``n_frames`` frames at ``rate_hz`` from its
+    reconstruction tables (``root_poses``, ``joint_angles``, ``object_poses``), its subjects'
+    models and the bounds of its environment meshes (object id → (low, high))."""
     empty = {name: tables.empty(name) for name in ANALYSIS_TABLES}
-    if summary.get("status") != "ok" or reconstruction["root_poses"].num_rows == 0:
+    if reconstruction["root_poses"].num_rows == 0:
         return empty, []
-    root_poses = reconstruction["root_poses"]
-    rate = float(summary["rate_hz"])
-    n = int(summary["n_frames"])
-    boxes = environment_boxes(reconstruction["object_poses"], meshes, n)
+    boxes = environment_boxes(reconstruction["object_poses"], meshes, n_frames)
     parts: dict[str, list[pa.Table]] = {name: [] for name in ANALYSIS_TABLES}
     results = []
     for subject_id in sorted(models):
         kin = build(models[subject_id])
-        times, q = configurations(root_poses, reconstruction["joint_angles"], subject_id, kin)
-        result = analyse_subject(subject_id, kin, times, q, rate, boxes, options)
+        times, q = configurations(reconstruction["root_poses"], reconstruction["joint_angles"],
+                                  subject_id, kin)
+        result = analyse_subject(subject_id, kin, times, q, rate_hz, boxes, options)
         results.append(result)
-        for name, table in subject_tables(motion_id, result, rate).items():
+        for name, table in subject_tables(motion_id, result, rate_hz).items():
             parts[name].append(table)
     out = {name: pa.concat_tables(p) if p else empty[name] for name, p in parts.items()}
     return out, results
 
 
-def analyse_from_raw(
-    raw_root: str,
-    summary: Mapping,
+def analyse(
+    manifest: Manifest,
     reconstruction: Mapping[str, pa.Table],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
 ) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
-    """:func:`analyse_motion` with subject sizes and environment meshes read from the raw
-    dataset (the I/O edge)."""
-    spec = summary.get("spec") or {}
-    if summary.get("status") != "ok":
+    """:func:`analyse_motion` of an ingested motion: subject sizes and environment mesh bounds
+    from its manifest, each subject on the model it was reconstructed on (scaled to its height
+    and mass, and calibrated when ``subject_calibration`` has its rows)."""
+    if not manifest.ok:
         return {name: tables.empty(name) for name in ANALYSIS_TABLES}, []
-    models = {}
-    for s in spec.get("subjects", []):
-        subject = load_subject(raw_root, s["id"])
-        models[s["id"]] = subject_model(
-            subject.height_m, subject.mass_kg, reconstruction["subject_calibration"], s["id"]
-        )
-    meshes = {}
-    for o in spec.get("objects", []):
-        model = load_object(raw_root, o["id"])
-        if model.kind == "environment":
-            meshes[o["id"]] = mechanics.read_obj_vertices(str(model.mesh_source))
-    return analyse_motion(summary["motion_id"], summary, reconstruction, models, meshes, options)
+    models = {s.id: subject_model(s.height_m, s.mass_kg, reconstruction["subject_calibration"],
+                                  s.id) for s in manifest.subjects}
+    meshes = {o.id: o.mesh_bounds_m for o in manifest.objects if o.mesh_bounds_m is not None}
+    return analyse_motion(manifest.motion_id, float(manifest.rate_hz), int(manifest.n_frames),
+                          reconstruction, models, meshes, options)
 
 
 def mmm_configurations(motion: MMMMotion, kin: Kinematics) -> np.ndarray:

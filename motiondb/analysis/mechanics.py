@@ -29,7 +29,6 @@ import pinocchio as pin
 from scipy.signal import savgol_filter
 
 from motiondb.body.kinematics import Kinematics
-from motiondb.errors import InputError
 
 _ROOT_ANGLES = slice(3, 6)
 
@@ -245,25 +244,11 @@ def contact_points(kin: Kinematics, q: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def mesh_box(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centre and half size of the axis-aligned bounding box of mesh vertices (object frame)."""
-    low, high = vertices.min(axis=0), vertices.max(axis=0)
+def mesh_box(low: Sequence[float], high: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and half size of the axis-aligned box between a mesh's vertex bounds ``low`` and
+    ``high`` (object frame)."""
+    low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     return (low + high) / 2.0, (high - low) / 2.0
-
-
-def read_obj_vertices(path: str) -> np.ndarray:
-    """Vertices (k, 3) of a Wavefront OBJ mesh (``v x y z`` lines, metres)."""
-    vertices = []
-    with open(path) as handle:
-        for number, line in enumerate(handle, 1):
-            if line.startswith("v "):
-                try:
-                    vertices.append([float(t) for t in line.split()[1:4]])
-                except ValueError:
-                    raise InputError(path, f"line {number}: bad vertex {line.strip()!r}") from None
-    if len(vertices) < 2:
-        raise InputError(path, "mesh has fewer than 2 vertices")
-    return np.array(vertices)
 
 
 def surface_distance(points: np.ndarray, boxes: Sequence[Box]) -> tuple[np.ndarray, np.ndarray]:

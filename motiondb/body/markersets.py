@@ -1,6 +1,6 @@
-"""The marker sets a raw dataset's motions can name: MotionDB's own
-(``config/model/markersets/``) and the dataset's (``markersets/<id>.yaml``, schema
-``config/schemas/markerset.yaml``).
+"""Marker sets on the model: MotionDB's own (``config/model/markersets/``) and a raw
+dataset's own (``markersets/<id>.yaml``, schema ``config/schemas/markerset.yaml``; read by
+:mod:`motiondb.raw.markersets`), placed on the model.
 
 A dataset's marker set places each marker at an anatomical landmark of the model (a marker of
 :data:`LANDMARK_SET`, optionally shifted) or on a segment at an offset, in the segment's frame as
@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 
 from motiondb.body.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model
-from motiondb.errors import InputError
-from motiondb.raw.dataset import DatasetError, load_marker_set_documents
+from motiondb.errors import DatasetError, InputError
 
 LANDMARK_SET = "kit"
 """The marker set whose markers are the model's anatomical landmarks."""
@@ -60,51 +59,22 @@ def marker_set(set_id: str, doc: Mapping[str, Any], path: Path, model: BodyModel
     return MarkerSet(set_id, doc.get("description", ""), tuple(markers))
 
 
-def dataset_marker_sets(raw_root: str | Path) -> dict[str, MarkerSet | DatasetError]:
-    """The raw dataset's own marker sets by id: each resolved on the model, or the DatasetError
-    listing its file's problems."""
-    own, model = load_marker_sets(), load_model()
-    found: dict[str, MarkerSet | DatasetError] = {}
-    for set_id, loaded in load_marker_set_documents(raw_root).items():
-        if isinstance(loaded, DatasetError):
-            found[set_id] = loaded
-        elif set_id in own:
-            found[set_id] = DatasetError([InputError(
-                loaded[0], f"expected an id of its own, found {set_id!r}, one of MotionDB's "
-                           "marker sets (rename the file)")])
-        else:
-            try:
-                found[set_id] = marker_set(set_id, loaded[1], loaded[0], model, own[LANDMARK_SET])
-            except DatasetError as exc:
-                found[set_id] = exc
-    return found
-
-
-def problems(raw_root: str | Path) -> list[InputError]:
-    """Every problem of the raw dataset's marker set files."""
-    return [e for found in dataset_marker_sets(raw_root).values()
-            if isinstance(found, DatasetError) for e in found.errors]
-
-
-def known_ids(raw_root: str | Path | None) -> tuple[str, ...]:
-    """The marker set ids motions may name: MotionDB's and the raw dataset's (valid or not)."""
-    own = tuple(load_marker_sets())
-    return own if raw_root is None else (*own, *load_marker_set_documents(raw_root))
-
-
-def resolve(raw_root: str | Path | None, names: Iterable[str]) -> dict[str, MarkerSet]:
-    """The marker sets ``names`` (MotionDB's or the raw dataset's); DatasetError listing the
-    problems of the dataset's marker set files among them, KeyError for an unknown id."""
+def resolve(names: Iterable[str],
+            documents: Mapping[str, tuple[str | Path, Mapping[str, Any]]]) -> dict[str, MarkerSet]:
+    """The marker sets ``names``: MotionDB's own, or a dataset's own from its validated
+    ``documents`` (id → (file, document)) placed on the model; DatasetError listing the
+    landmarks and segments the model does not have, KeyError for an unknown id."""
     own = load_marker_sets()
-    wanted = set(names)
-    theirs = dataset_marker_sets(raw_root) if raw_root is not None and wanted - set(own) else {}
     found, errors = {}, []
-    for name in sorted(wanted):
-        value = own.get(name) or theirs[name]
-        if isinstance(value, DatasetError):
-            errors += value.errors
-        else:
-            found[name] = value
+    for name in sorted(set(names)):
+        if name in own:
+            found[name] = own[name]
+            continue
+        where, doc = documents[name]
+        try:
+            found[name] = marker_set(name, doc, Path(where), load_model(), own[LANDMARK_SET])
+        except DatasetError as exc:
+            errors += exc.errors
     if errors:
         raise DatasetError(errors)
     return found

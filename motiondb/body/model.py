@@ -297,6 +297,20 @@ def _parse_marker_set(path: Path, model: BodyModel) -> MarkerSet:
 
 
 @cache
+def load_marker_set_labels(directory: Path = MARKERSET_DIR) -> dict[str, tuple[str, ...]]:
+    """The labels of every marker set of the project, by name, read without the model (what
+    ingestion matches capture labels against)."""
+    labels = {}
+    for path in sorted(Path(directory).glob("*.yaml")):
+        try:
+            raw = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise ModelError(f"{path}: cannot read marker set: {exc}") from exc
+        labels[str(raw.get("name", path.stem))] = tuple(str(k) for k in raw.get("markers", {}))
+    return labels
+
+
+@cache
 def load_marker_sets(directory: Path = MARKERSET_DIR) -> dict[str, MarkerSet]:
     """All marker sets of the project (config/model/markersets/*.yaml), by name."""
     model = load_model()

@@ -6,7 +6,6 @@ table lists every file with its visibility so that later stages publish only pub
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -17,6 +16,8 @@ import pyarrow.parquet as pq
 from motiondb.db import tables
 from motiondb.errors import InputError
 from motiondb.files import sha256
+from motiondb.layout import METADATA_TABLES, Layout
+from motiondb.manifest import Manifest, read_manifest
 from motiondb.raw.dataset import (
     OBJECTS_DIR,
     SUBJECTS_DIR,
@@ -46,6 +47,11 @@ def _metadata_tables(
         if value is not None
     ]
     return {
+        "dataset": _rows("dataset", [{
+            "name": info.name, "version": info.version, "license": info.license,
+            "citation": info.citation.text, "doi": info.citation.doi,
+            "description": info.description, "homepage": info.homepage,
+        }]),
         "institutions": _rows(
             "institutions",
             [
@@ -106,12 +112,6 @@ def _metadata_tables(
     }
 
 
-def c3d_visibility(summary: Mapping) -> str | None:
-    """Visibility of a motion's C3D file, which its derived data inherit (None: unknown)."""
-    files = (summary.get("spec") or {}).get("files", [])
-    return next((f["visibility"] for f in files if f["kind"] == "c3d"), None)
-
-
 def motion_outcome(statuses: Sequence[StageStatus]) -> tuple[str, str | None, str | None]:
     """(status, failed stage, error) of a motion from its stages in pipeline order."""
     failed = next((s for s in statuses if s.status == "failed"), None)
@@ -121,42 +121,38 @@ def motion_outcome(statuses: Sequence[StageStatus]) -> tuple[str, str | None, st
 
 
 def _motion_rows(
-    summary: Mapping,
+    manifest: Manifest,
     statuses: Sequence[StageStatus],
-    results_root: Path,
-    raw_root: Path,
+    layout: Layout,
     per_motion: Mapping[str, Path],
 ) -> dict[str, list[dict]]:
-    """Rows of the motion-level tables for one motion's ingestion summary and stage statuses.
+    """Rows of the motion-level tables for one motion's manifest and stage statuses.
 
     Only public files are listed; derived files inherit the visibility of the C3D file."""
-    spec = summary.get("spec") or {}
-    motion_id = summary["motion_id"]
-    entities = summary.get("entities", [])
-    analog_channels = summary.get("analog_channels", [])
+    motion_id = manifest.motion_id
     status, failed_stage, error = motion_outcome(statuses)
-    visibility = c3d_visibility(summary)
+    visibility = manifest.data_visibility
     rows: dict[str, list[dict]] = {
         "motions": [
             {
                 "motion_id": motion_id,
-                "date": spec.get("date"),
-                "institution_id": spec.get("institution"),
-                "project_id": spec.get("project"),
-                "comment": spec.get("comment"),
+                "date": manifest.date,
+                "institution_id": manifest.institution,
+                "project_id": manifest.project,
+                "comment": manifest.comment,
                 "status": status,
                 "failed_stage": failed_stage,
                 "error": error,
                 "data_visibility": visibility,
-                "rate_hz": summary.get("rate_hz"),
-                "n_frames": summary.get("n_frames"),
-                "duration_s": summary.get("duration_s"),
-                "n_subjects": len(spec.get("subjects", [])),
-                "n_objects": len(spec.get("objects", [])),
-                "has_video": bool(summary.get("videos")),
-                "has_force": bool(summary.get("rows", {}).get("force_plates"))
-                or any(unit == "N" for unit in analog_channels),
-                "has_imu": bool(summary.get("rows", {}).get("imu")),
+                "rate_hz": manifest.rate_hz,
+                "n_frames": manifest.n_frames,
+                "duration_s": manifest.duration_s,
+                "n_subjects": len(manifest.subjects),
+                "n_objects": len(manifest.objects),
+                "has_video": bool(manifest.videos),
+                "has_force": bool(manifest.rows.get("force_plates"))
+                or any(unit == "N" for unit in manifest.analog_units),
+                "has_imu": bool(manifest.rows.get("imu")),
             }
         ],
         "motion_stages": [
@@ -164,55 +160,44 @@ def _motion_rows(
             for s in statuses
         ],
     }
-    facts = {(e["kind"], e["id"]): e for e in entities}
     rows["motion_subjects"] = [
         {
             "motion_id": motion_id,
-            "subject_id": s["id"],
-            "marker_set": s.get("marker_set"),
-            "prefix": s.get("prefix", ""),
-            "detected_marker_set": facts.get(("subject", s["id"]), {}).get("detected_marker_set"),
-            "n_markers": facts.get(("subject", s["id"]), {}).get("n_markers"),
+            "subject_id": s.id,
+            "marker_set": s.marker_set,
+            "prefix": s.prefix,
+            "detected_marker_set": s.detected_marker_set,
+            "n_markers": s.n_markers,
         }
-        for s in spec.get("subjects", [])
+        for s in manifest.subjects
     ]
     rows["motion_objects"] = [
-        {
-            "motion_id": motion_id,
-            "object_id": o["id"],
-            "prefix": o.get("prefix", ""),
-            "n_markers": facts.get(("object", o["id"]), {}).get("n_markers"),
-        }
-        for o in spec.get("objects", [])
+        {"motion_id": motion_id, "object_id": o.id, "prefix": o.prefix, "n_markers": o.n_markers}
+        for o in manifest.objects
     ]
-    rows["motion_tags"] = [{"motion_id": motion_id, "node_id": t} for t in spec.get("tags", [])]
+    rows["motion_tags"] = [{"motion_id": motion_id, "node_id": t} for t in manifest.tags]
     files = []
-    c3d_path = None
-    for f in spec.get("files", []):
-        relative = f"raw/motions/{motion_id}/{f['path']}"
-        if f["kind"] == "c3d":
-            c3d_path = relative
-        if f["visibility"] != "public":
+    c3d_path = manifest.c3d.public_path(motion_id) if manifest.c3d else None
+    for f in manifest.files:
+        if f.visibility != "public":
             continue
-        facts = summary["checksums"][f["path"]]  # read by ingestion, where its links lead
         files.append(
             {
                 "motion_id": motion_id,
-                "path": relative,
-                "kind": f["kind"],
-                "bytes": facts["bytes"],
-                "sha256": facts["sha256"],
-                "visibility": f["visibility"],
+                "path": f.public_path(motion_id),
+                "kind": f.kind,
+                "bytes": f.bytes,  # read by ingestion, where its links lead
+                "sha256": f.sha256,
+                "visibility": f.visibility,
                 "originated_from": None,
             }
         )
-    if summary["status"] == "ok" and visibility == "public":
+    if manifest.ok and visibility == "public":
         for name, path in sorted(per_motion.items()):
-            derived = "derived/" + path.relative_to(results_root).as_posix()
             files.append(
                 {
                     "motion_id": motion_id,
-                    "path": derived,
+                    "path": layout.public(path),
                     "kind": name,
                     "bytes": path.stat().st_size,
                     "sha256": sha256(path),
@@ -232,29 +217,29 @@ def _public_frames(name: str, table: pa.Table, visibility: str | None) -> pa.Tab
     return table if visibility == "public" else table.slice(0, 0)
 
 
-def _motion_failure(motion_id: str, error: str) -> tuple[dict, list[StageStatus]]:
-    """Summary and statuses of a motion whose results cannot be read back."""
+def _motion_failure(motion_id: str, error: str) -> tuple[Manifest, list[StageStatus]]:
+    """Manifest and statuses of a motion whose results cannot be read back."""
     status = StageStatus(motion_id, "ingest", "failed", error)
-    return {"motion_id": motion_id, "status": "failed", "error": error}, [status]
+    return Manifest(motion_id, "failed", error), [status]
 
 
 def build_tables(
     raw_root: str | Path,
     results_root: str | Path,
     info: DatasetInfo,
-    summaries: Sequence[Path],
+    manifests: Sequence[Path],
     statuses: Mapping[str, Sequence[Path]],
     per_motion: Mapping[str, Sequence[Path]],
     tree: Tree,
 ) -> tuple[dict[str, pa.Table], list[dict]]:
     """All dataset tables and the list of failures (motion id or None, stage, error).
 
-    ``summaries`` are the motions' ``ingest.json`` files; ``statuses`` maps each later stage to
-    the motions' status files and ``per_motion`` each per-motion table name to the motions'
-    Parquet files (both in the order of ``summaries``). A motion whose files cannot be read
-    back is that motion's failure; the others are unaffected.
+    ``manifests`` are the motions' manifests (also ingestion's status); ``statuses`` maps each
+    later stage to the motions' status files and ``per_motion`` each per-motion table name to
+    the motions' Parquet files (both in the order of ``manifests``). A motion whose files
+    cannot be read back is that motion's failure; the others are unaffected.
     """
-    raw_root, results_root = Path(raw_root), Path(results_root)
+    raw_root, layout = Path(raw_root), Layout(results_root)
     definitions = definition_files(raw_root)  # as the loader lists them
     subject_ids = sorted(p.stem for p in definitions if p.parent.name == SUBJECTS_DIR)
     object_ids = sorted(p.stem for p in definitions if p.parent.name == OBJECTS_DIR)
@@ -272,20 +257,19 @@ def build_tables(
     out = _metadata_tables(info, subjects, objects)
     collected: dict[str, list[dict]] = {}
     frames: dict[str, list[pa.Table]] = {name: [] for name in per_motion}
-    for i, summary_path in enumerate(summaries):
+    for i, manifest_path in enumerate(manifests):
         paths = {name: Path(files[i]) for name, files in per_motion.items()}
-        motion_id = Path(summary_path).parent.name
+        motion_id = Path(manifest_path).parent.name
         try:
-            summary = json.loads(Path(summary_path).read_text(encoding="utf-8"))
-            stages = [read_status(summary_path)] + [read_status(files[i])
-                                                    for files in statuses.values()]
-            rows = _motion_rows(summary, stages, results_root, raw_root, paths)
-            visibility = c3d_visibility(summary)
-            tables_of = {name: _public_frames(name, pq.read_table(path), visibility)
+            manifest = read_manifest(manifest_path)
+            stages = [read_status(manifest_path)] + [read_status(files[i])
+                                                     for files in statuses.values()]
+            rows = _motion_rows(manifest, stages, layout, paths)
+            tables_of = {name: _public_frames(name, pq.read_table(path), manifest.data_visibility)
                          for name, path in paths.items()}
-        except (OSError, ValueError, KeyError, TypeError, pa.ArrowException) as exc:
-            summary, stages = _motion_failure(motion_id, f"results cannot be read back: {exc}")
-            rows = _motion_rows(summary, stages, results_root, raw_root, {})
+        except (OSError, ValueError, KeyError, TypeError, pa.ArrowException, InputError) as exc:
+            manifest, stages = _motion_failure(motion_id, f"results cannot be read back: {exc}")
+            rows = _motion_rows(manifest, stages, layout, {})
             tables_of = {}
         for name, table_rows in rows.items():
             collected.setdefault(name, []).extend(table_rows)
@@ -293,8 +277,7 @@ def build_tables(
             frames[name].append(table)
         failures += [{"motion_id": s.motion_id, "stage": s.stage, "error": s.error}
                      for s in stages if s.status == "failed"]
-    for name in ("motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags",
-                 "files"):
+    for name in METADATA_TABLES[METADATA_TABLES.index("motions"):]:
         out[name] = _rows(name, collected.get(name, []))
     for name, parts in frames.items():
         out[name] = (

@@ -64,6 +64,20 @@ TABLES = {
     t.name: t
     for t in (
         Table(
+            "dataset",
+            "The dataset itself (dataset.yaml): one row.",
+            ("name",),
+            (
+                _c("name", _S, "dataset name", False),
+                _c("version", _S, "dataset version", False),
+                _c("license", _S, "SPDX license id of the data", False),
+                _c("citation", _S, "how to cite the dataset", False),
+                _c("doi", _S, "DOI of the citation (bare)"),
+                _c("description", _S, "what the dataset holds"),
+                _c("homepage", _S, "the dataset's web page"),
+            ),
+        ),
+        Table(
             "institutions",
             "Institutions that recorded motions.",
             ("institution_id",),

@@ -28,6 +28,7 @@ import numpy as np
 
 from motiondb.errors import InputError, MotionDBError
 from motiondb.raw.dataset import read_yaml
+from motiondb.resources import default_config
 
 Box = tuple[int, int, int, int]  # x, y, width, height in pixels
 MODEL_PACKAGE, MODEL_FILE = "deface", "centerface.onnx"
@@ -42,13 +43,18 @@ class DetectorUnavailable(MotionDBError):
 
 @dataclass(frozen=True)
 class Settings:
-    """Anonymisation parameters (frames are video frames, sizes are pixels)."""
+    """Anonymisation parameters (frames are video frames, sizes are pixels). Defaults of the
+    configurable ones: ``video`` in config/config.yaml."""
 
-    detect_short_sides_px: tuple[int, ...] = (384,)  # detector input scales (short side)
-    detect_every: int = 2  # run the detector on every n-th frame (following fills the others)
+    # detector input scales (short side)
+    detect_short_sides_px: tuple[int, ...] = tuple(
+        default_config()["video"]["detect_short_sides_px"])
+    # run the detector on every n-th frame (following fills the others)
+    detect_every: int = default_config()["video"]["detect_every"]
     score_threshold: float = 0.3  # smallest heat-map peak accepted as a face
     nms_overlap: float = 0.3  # boxes overlapping more than this (IoU) are merged
-    follow_frames: int = 30  # a face is followed this many frames before / after a detection
+    # a face is followed this many frames before / after a detection
+    follow_frames: int = default_config()["video"]["follow_frames"]
     follow_min_score: float = 0.6  # smallest template correlation that still follows a face
     max_gap_frames: int = 15  # detection gaps up to this long are interpolated within a track
     hold_frames: int = 6  # a track's box is kept this many frames before / after its ends
@@ -394,12 +400,6 @@ class Overrides:
 
     add: tuple[Override, ...] = ()
     remove: tuple[Override, ...] = ()
-
-
-def override_path(video: str | Path) -> Path:
-    """Where the manual override file of a raw video lives: ``<stem>.blur.yaml`` beside it."""
-    video = Path(video)
-    return video.with_name(f"{video.stem}.blur.yaml")
 
 
 def load_overrides(path: str | Path, n_frames: int, frame_size: tuple[int, int]) -> Overrides:

@@ -30,8 +30,9 @@ from PIL import Image
 
 from motiondb.errors import InputError
 from motiondb.files import sha256
+from motiondb.manifest import FileEntry, Manifest
 from motiondb.media import anonymise, video
-from motiondb.raw.dataset import published_source
+from motiondb.resources import default_config
 from motiondb.stage import StageStatus
 
 POSTER_QUALITY = 90
@@ -40,10 +41,11 @@ THUMBS_QUALITY = 85
 
 @dataclass(frozen=True)
 class WebSettings:
-    """Output sizes: longest side of the transcode, thumbnail count and height (pixels)."""
+    """Output sizes: longest side of the transcode, thumbnail count and height (pixels);
+    defaults of the configurable ones: ``video`` in config/config.yaml."""
 
-    max_size_px: int = 1280
-    thumbnails: int = 8
+    max_size_px: int = default_config()["video"]["max_size_px"]
+    thumbnails: int = default_config()["video"]["thumbnails"]
     thumb_height_px: int = 90
 
 
@@ -183,16 +185,15 @@ def process_video(
 
     Two decoding passes: face detection and following (:func:`anonymise.find_faces`), then
     blurring and encoding. max_frames limits both passes to the first frames (tests, benchmarks).
-    ``override_file`` is the manual override file (default: ``<stem>.blur.yaml`` beside
-    ``source``).
+    ``override_file`` is the video's manual override file (None: there is none).
     """
     info = video.probe(source)
     frame_size = (info.width, info.height)
     if (info.rotation_deg or 0) % 180:
         frame_size = (info.height, info.width)
     n_frames = info.n_frames if max_frames is None else min(max_frames, info.n_frames)
-    overrides = anonymise.load_overrides(override_file or anonymise.override_path(source),
-                                         n_frames, frame_size)
+    overrides = (anonymise.load_overrides(override_file, n_frames, frame_size)
+                 if override_file else anonymise.Overrides())
     frames = itertools.islice(frames_rgb(source, info.rotation_deg), n_frames)
     faces = anonymise.find_faces(frames, detector)
     detections, tracked = faces.detections, faces.boxes
@@ -259,54 +260,48 @@ def _count(boxes: Sequence[Sequence[anonymise.Box]]) -> int:
     return sum(len(b) for b in boxes)
 
 
-def _row(motion_id: str, file: dict) -> dict:
+def _row(motion_id: str, file: FileEntry) -> dict:
     return {
         "motion_id": motion_id,
-        "video": video_name(file["path"]),
-        "source": f"raw/motions/{motion_id}/{file['path']}",
-        "camera": file.get("camera"),
-        "visibility": file["visibility"],
-        "sync_offset_s": file.get("sync_offset_s"),
+        "video": video_name(file.path),
+        "source": file.public_path(motion_id),
+        "camera": file.camera,
+        "visibility": file.visibility,
+        "sync_offset_s": file.sync_offset_s,
         "status": "failed",
     }
 
 
 def motion_videos(
-    raw_root: str | Path,
-    summary: dict,
+    manifest: Manifest,
     out_dir: str | Path,
     detector: anonymise.FaceDetector | anonymise.DetectorUnavailable,
     settings: WebSettings,
 ) -> list[dict]:
-    """Process every video of one ingested motion into out_dir (``<results>/motions/<id>/
-    video``); rows of the videos table, in path order. A video that fails gets a row with its
-    error and no outputs; the others are unaffected. Without a detector nothing is written."""
+    """Process every video of one ingested motion (its manifest's video files, where their
+    links lead) into out_dir (``<results>/motions/<id>/video``); rows of the videos table, in
+    path order. A video that fails gets a row with its error and no outputs; the others are
+    unaffected. Without a detector nothing is written."""
     out_dir = Path(out_dir)
-    motion_id = summary["motion_id"]
-    files = sorted(
-        (f for f in (summary.get("spec") or {}).get("files", []) if f["kind"] == "video"),
-        key=lambda f: f["path"],
-    )
-    names = [video_name(f["path"]) for f in files]
+    motion_id = manifest.motion_id
+    files = sorted((f for f in manifest.files if f.kind == "video"), key=lambda f: f.path)
+    names = [video_name(f.path) for f in files]
     rows = []
     for file, name in zip(files, names, strict=True):
         row = _row(motion_id, file)
-        listed = f"motions/{motion_id}/{file['path']}"
-        source = Path(raw_root) / listed
-        if summary["status"] != "ok":
-            row["error"] = f"motion not ingested: {summary.get('error')}"
+        if not manifest.ok:
+            row["error"] = f"motion not ingested: {manifest.error}"
         elif names.count(name) > 1:
-            row["error"] = f"{source}: another video of the motion has the output name {name}"
+            row["error"] = (f"{file.public_path(motion_id)}: another video of the motion has "
+                            f"the output name {name}")
         elif isinstance(detector, anonymise.DetectorUnavailable):
             row["status"], row["error"] = "skipped", str(detector)
         else:
-            try:  # the file the listed path leads to; its override file beside the listed path
-                override = anonymise.override_path(source)
-                if override.exists():
-                    override = published_source(raw_root, override.relative_to(raw_root))
-                made = process_video(published_source(raw_root, listed), out_dir, name,
-                                     file["visibility"] == "public", detector, settings,
-                                     override_file=override)
+            try:
+                overrides = Path(file.blur_overrides) if file.blur_overrides else None
+                made = process_video(Path(file.source), out_dir, name,
+                                     file.visibility == "public", detector, settings,
+                                     override_file=overrides)
             except (InputError, av.FFmpegError) as exc:
                 row["error"] = str(exc)
             else:

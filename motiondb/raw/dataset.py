@@ -62,7 +62,7 @@ from yaml.constructor import SafeConstructor
 from yaml.cyaml import CParser
 from yaml.resolver import Resolver
 
-from motiondb.errors import InputError
+from motiondb.errors import DatasetError, InputError
 from motiondb.files import sha256 as file_sha256
 from motiondb.resources import SCHEMA_DIR
 
@@ -102,18 +102,6 @@ VISIBILITY_ORDER: tuple[Visibility, ...] = ("internal", "protected", "public")
 _INTERNAL = MappingProxyType({"public": False})  # field metadata: left out of public_dict()
 _T = TypeVar("_T")
 
-
-class DatasetError(InputError):
-    """A raw-dataset file is unusable; `errors` holds every problem found (at least one)."""
-
-    def __init__(self, errors: Sequence[InputError]) -> None:
-        self.errors = tuple(errors)
-        first = self.errors[0]
-        if len(self.errors) == 1:
-            super().__init__(first.path, first.problem, field=first.field)
-        else:
-            listing = "\n".join(f"  {error}" for error in self.errors)
-            super().__init__(first.path, f"{len(self.errors)} problems:\n{listing}")
 
 # --- records ------------------------------------------------------------------------------------
 
@@ -557,6 +545,12 @@ def definition_files(root: str | Path) -> list[Path]:
     return [p for p in [raw.root / DATASET_FILE, *sorted(paths)] if raw.holds(p)]
 
 
+def blur_overrides_of(video: PurePosixPath) -> PurePosixPath:
+    """Where the manual blur override file of a video (path in its motion folder) lives:
+    ``<stem>.blur.yaml`` beside it."""
+    return video.with_name(f"{video.stem}.blur.yaml")
+
+
 def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
     """What the motion `motion_id` reads, as far as its motion.yaml can be read; for planning a
     workflow (see PlannedInputs). Never raises: a motion with problems gets the inputs it can
@@ -569,7 +563,7 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
         doc = None
     named = _named_files(doc)
     files = [n for n in named if _is_data_file(raw, folder, n.path)]
-    overrides = [str(PurePosixPath(_normal(n.path)).with_suffix(".blur.yaml"))
+    overrides = [str(blur_overrides_of(PurePosixPath(_normal(n.path))))
                  for n in files if n.kind == "video"]
     definitions = [
         raw.root / folder_name / f"{item_id}.yaml"

@@ -11,8 +11,8 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 import pyarrow as pa
@@ -22,8 +22,27 @@ from motiondb.db import tables
 from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.formats import c3d
+from motiondb.formats.obj import read_obj_vertices
+from motiondb.layout import raw_motion_file, raw_path, stage_tables
+from motiondb.manifest import (
+    FileEntry,
+    Manifest,
+    ObjectEntry,
+    ObjectMarker,
+    SubjectEntry,
+    VideoEntry,
+)
 from motiondb.media import video
-from motiondb.raw.dataset import MotionSpec, ObjectModel, Subject, load_motion
+from motiondb.raw.dataset import (
+    MOTIONS_DIR,
+    MotionFile,
+    MotionSpec,
+    ObjectModel,
+    Subject,
+    blur_overrides_of,
+    load_motion,
+    published_source,
+)
 from motiondb.recon.objects import layout_warning
 
 _IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")
@@ -33,54 +52,22 @@ _FORCE_UNITS = {"N": 1.0, "kN": 1000.0, "mN": 1e-3}
 
 @dataclass(frozen=True)
 class MotionIngest:
-    """Result of ingesting one motion; tables follow :data:`motiondb.db.tables.TABLES`."""
+    """Result of ingesting one motion: its manifest and its per-motion tables
+    (:func:`motiondb.layout.stage_tables` of ``ingest``)."""
 
-    motion_id: str
-    status: str
-    error: str | None = None
-    spec: MotionSpec | None = None
-    warnings: tuple[str, ...] = ()
-    rate_hz: float | None = None
-    n_frames: int | None = None
-    duration_s: float | None = None
-    entities: tuple[dict, ...] = ()
-    videos: tuple[dict, ...] = ()
-    analog_units: tuple[str, ...] = ()
-    tables: dict[str, pa.Table] = field(default_factory=dict)
-    withheld: tuple[dict, ...] = ()
-    checksums: Mapping[str, dict] = field(default_factory=dict)
-
-    def summary(self) -> dict:
-        """JSON-ready summary (no arrays)."""
-        return {
-            "motion_id": self.motion_id,
-            "status": self.status,
-            "error": self.error,
-            "warnings": list(self.warnings),
-            "rate_hz": self.rate_hz,
-            "n_frames": self.n_frames,
-            "duration_s": self.duration_s,
-            "entities": list(self.entities),
-            "videos": list(self.videos),
-            "analog_channels": list(self.analog_units),
-            "spec": self.spec.public_dict() if self.spec else None,
-            "rows": {name: t.num_rows for name, t in sorted(self.tables.items())},
-            "withheld": list(self.withheld),
-            "checksums": dict(self.checksums),
-        }
+    manifest: Manifest
+    tables: dict[str, pa.Table]
 
 
-PER_MOTION_TABLES = (
-    "markers", "analog", "force_plates", "force_sensors", "imu", "sensor_frames", "events"
-)
+PER_MOTION_TABLES = stage_tables("ingest")
 
 
-def failed_ingest(
-    motion_id: str, error: InputError | str, spec: MotionSpec | None = None
-) -> MotionIngest:
-    """The result of a motion whose ingestion failed: status, error, empty tables."""
-    empty = {name: tables.empty(name) for name in PER_MOTION_TABLES}
-    return MotionIngest(motion_id, "failed", str(error), spec, tables=empty)
+def failed_ingest(motion_id: str, error: InputError | str,
+                  known: Manifest | None = None) -> MotionIngest:
+    """The result of a motion whose ingestion failed: what was ``known`` of it, the error, and
+    empty tables."""
+    manifest = replace(known or Manifest(motion_id, "failed"), status="failed", error=str(error))
+    return MotionIngest(manifest, {name: tables.empty(name) for name in PER_MOTION_TABLES})
 
 
 def _norm_prefix(prefix: str) -> str:
@@ -395,7 +382,7 @@ def events_table(motion_id: str, recording: c3d.C3DRecording) -> pa.Table:
     )
 
 
-def _videos(spec: MotionSpec, duration_s: float) -> tuple[list[dict], list[str]]:
+def _videos(spec: MotionSpec, duration_s: float) -> tuple[list[VideoEntry], list[str]]:
     facts, warnings = [], []
     for file in spec.files:
         if file.kind != "video":
@@ -403,21 +390,55 @@ def _videos(spec: MotionSpec, duration_s: float) -> tuple[list[dict], list[str]]
         info = video.probe(file.source)
         problems = video.check_sync(info, file.sync_offset_s or 0.0, duration_s)
         warnings += [f"{file.path}: {p}" for p in problems]
-        facts.append(
-            {
-                "path": file.path,
-                "camera": file.camera,
-                "codec": info.codec,
-                "width": info.width,
-                "height": info.height,
-                "fps": info.fps,
-                "n_frames": info.n_frames,
-                "duration_s": info.duration_s,
-                "sync_offset_s": file.sync_offset_s,
-                "sync_ok": not problems,
-            }
-        )
+        facts.append(VideoEntry(file.path, file.camera, info.codec, info.width, info.height,
+                                info.fps, info.n_frames, info.duration_s, file.sync_offset_s,
+                                not problems))
     return facts, warnings
+
+
+def _file_entry(root: Path, motion_id: str, file: MotionFile,
+                checksums: Mapping[str, dict]) -> FileEntry:
+    facts = checksums.get(file.path, {})
+    overrides = None
+    if file.kind == "video":  # <stem>.blur.yaml beside the listed path, where its link leads
+        beside = blur_overrides_of(PurePosixPath(f"{MOTIONS_DIR}/{motion_id}/{file.path}"))
+        if (root / beside).exists():
+            overrides = str(published_source(root, beside))
+    return FileEntry(file.path, file.kind, file.visibility, str(file.source), facts.get("bytes"),
+                     facts.get("sha256"), file.sync_offset_s, file.camera, overrides)
+
+
+def _known(root: Path, spec: MotionSpec, subject: Callable[[str], Subject],
+           object_model: Callable[[str], ObjectModel],
+           documents: Mapping[str, tuple[Path, Mapping]],
+           checksums: Mapping[str, dict], withheld: tuple[dict, ...]) -> Manifest:
+    """The manifest of a motion whose metadata loaded (capture facts still unknown)."""
+    subjects = []
+    for s in spec.subjects:
+        record = subject(s.id)
+        document = documents.get(s.marker_set)
+        subjects.append(SubjectEntry(
+            s.id, record.height_m, record.mass_kg, s.marker_set, s.prefix,
+            _file_entry(root, spec.id, s.static_trial, checksums) if s.static_trial else None,
+            raw_path(document[0].relative_to(root).as_posix()) if document else None,
+            document[1] if document else None))
+    objects = []
+    for o in spec.objects:
+        model = object_model(o.id)
+        bounds = None
+        if model.kind == "environment":
+            vertices = read_obj_vertices(str(model.mesh_source))
+            bounds = (tuple(vertices.min(axis=0).tolist()), tuple(vertices.max(axis=0).tolist()))
+        objects.append(ObjectEntry(
+            o.id, model.kind,
+            tuple(ObjectMarker(m.name, tuple(m.position_m)) for m in model.markers),
+            o.prefix, bounds))
+    return Manifest(
+        spec.id, "ok", raw_root=str(root), date=spec.date.isoformat(),
+        institution=spec.institution, project=spec.project, comment=spec.comment,
+        tags=spec.tags, subjects=tuple(subjects), objects=tuple(objects),
+        files=tuple(_file_entry(root, spec.id, f, checksums) for f in spec.files),
+        withheld=withheld)
 
 
 def ingest_motion(
@@ -428,33 +449,40 @@ def ingest_motion(
     marker_sets: Mapping[str, tuple[str, ...] | InputError],
     object_model: Callable[[str], ObjectModel],
     subject: Callable[[str], Subject],
+    documents: Mapping[str, tuple[Path, Mapping]] | None = None,
 ) -> MotionIngest:
     """Validate and read one motion of the raw dataset at ``root``.
 
     ``marker_sets`` maps every marker set a motion may name to its labels, or to the error of
     its file (a dataset's own marker set with problems: a motion that names it fails with
-    them; :mod:`motiondb.body.markersets`). ``object_model(object_id)`` gives an object's model
-    (marker names and positions), ``subject(subject_id)`` a subject (its private values must
-    not be in the motion's public metadata or files: such a motion fails, see
+    them); ``documents`` holds the validated files of the dataset's own sets (id → (file,
+    document); :mod:`motiondb.raw.markersets`), which go into the manifest.
+    ``object_model(object_id)`` gives an object's model (marker names and positions),
+    ``subject(subject_id)`` a subject (its size goes into the manifest; its private values
+    must not be in the motion's public metadata or files: such a motion fails, see
     :func:`privacy_findings`).
     """
+    root = Path(root)
     try:
         spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
     except InputError as exc:
         return failed_ingest(motion_id, exc)
     checksums, withheld = file_facts(spec)
+    try:
+        known = _known(root, spec, subject, object_model, documents or {}, checksums, withheld)
+    except InputError as exc:
+        return failed_ingest(motion_id, exc, Manifest(motion_id, "failed", withheld=withheld))
     broken = [marker_sets[s.marker_set] for s in spec.subjects
               if isinstance(marker_sets[s.marker_set], InputError)]
     if broken:
-        return replace(failed_ingest(motion_id, broken[0], spec), withheld=withheld,
-                       checksums=checksums)
+        return failed_ingest(motion_id, broken[0], known)
     labels = {name: value for name, value in marker_sets.items() if isinstance(value, tuple)}
     gate = privacy.Gate([v for s in spec.subjects
                          for v in privacy.private_values_of(s.id, subject(s.id).private)])
     leaks = privacy_findings(spec, gate)
     if leaks:  # nothing of the motion's metadata is kept: it would publish the value
-        failure = failed_ingest(motion_id, "privacy gate: " + "; ".join(map(str, leaks)))
-        return replace(failure, withheld=withheld)
+        return failed_ingest(motion_id, "privacy gate: " + "; ".join(map(str, leaks)),
+                             Manifest(motion_id, "failed", withheld=withheld))
     try:
         recording = c3d.read_c3d(spec.c3d.source)
         owner, entities, warnings = assign_markers(
@@ -462,8 +490,7 @@ def ingest_motion(
         )
         videos, video_warnings = _videos(spec, recording.duration_s)
     except InputError as exc:
-        return replace(failed_ingest(motion_id, exc, spec), withheld=withheld,
-                       checksums=checksums)
+        return failed_ingest(motion_id, exc, known)
     produced = {
         "markers": markers_table(motion_id, recording, owner),
         "analog": analog_table(motion_id, recording),
@@ -473,22 +500,22 @@ def ingest_motion(
         "events": events_table(motion_id, recording),
     }
     produced["sensor_frames"] = sensor_frames_table(motion_id, produced, recording)
-    return MotionIngest(
-        motion_id,
-        "ok",
-        None,
-        spec,
-        tuple(list(recording.warnings) + warnings + video_warnings),
-        recording.rate_hz,
-        recording.n_frames,
-        recording.duration_s,
-        tuple(entities),
-        tuple(videos),
-        recording.analog.units,
-        produced,
-        withheld,
-        checksums,
+    facts = {(e["kind"], e["id"]): e for e in entities}
+    manifest = replace(
+        known,
+        warnings=(*recording.warnings, *warnings, *video_warnings),
+        subjects=tuple(replace(s, detected_marker_set=facts[("subject", s.id)].get(
+                                   "detected_marker_set"),
+                               n_markers=facts[("subject", s.id)]["n_markers"])
+                       for s in known.subjects),
+        objects=tuple(replace(o, n_markers=facts[("object", o.id)]["n_markers"])
+                      for o in known.objects),
+        rate_hz=recording.rate_hz, n_frames=recording.n_frames,
+        duration_s=recording.duration_s, videos=tuple(videos),
+        analog_units=tuple(recording.analog.units),
+        rows={name: table.num_rows for name, table in sorted(produced.items())},
     )
+    return MotionIngest(manifest, produced)
 
 
 def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:
@@ -503,7 +530,7 @@ def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:
         if file.visibility == "public":
             checksums[file.path] = {"bytes": file.source.stat().st_size, "sha256": digest}
         if file.visibility != "public" or file.kind == "video":
-            withheld.append({"path": f"raw/motions/{spec.id}/{file.path}", "sha256": digest})
+            withheld.append({"path": raw_motion_file(spec.id, file.path), "sha256": digest})
     return checksums, tuple(withheld)
 
 

@@ -25,6 +25,7 @@ import pinocchio as pin
 from motiondb.body.chain import Chain, lm_solve
 from motiondb.body.kinematics import Kinematics
 from motiondb.errors import MotionDBError
+from motiondb.resources import default_config
 
 SOLVERS = ("lm", "subplex")
 _TRUNK_PREFIXES = ("BP", "BT", "LH", "RH")
@@ -32,11 +33,13 @@ _TRUNK_PREFIXES = ("BP", "BT", "LH", "RH")
 
 @dataclass(frozen=True)
 class IKOptions:
-    """Solver settings; tolerances in metres (marker error) and radians (step)."""
+    """Solver settings; tolerances in metres (marker error) and radians (step). Defaults of
+    the configurable ones: ``ik`` in config/config.yaml."""
 
-    solver: str = "lm"
-    joint_set: str = "markers"
-    weights: Mapping[str, float] = field(default_factory=dict)
+    solver: str = default_config()["ik"]["solver"]
+    joint_set: str = default_config()["ik"]["joint_set"]
+    weights: Mapping[str, float] = field(
+        default_factory=lambda: dict(default_config()["ik"]["marker_weights"]))
     max_iterations: int = 30
     regularisation: float = 1e-6  # m² per rad²: pulls joints that markers cannot see to zero
     step_tolerance: float = 1e-5

@@ -18,7 +18,8 @@ from motiondb.body.model import ROOT_JOINTS, MarkerSet, load_model, scale
 from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.formats.mmm import MMMMotion, SensorStream
-from motiondb.raw.dataset import load_object, load_subject
+from motiondb.layout import stage_tables
+from motiondb.manifest import Manifest
 from motiondb.recon.ik import FrameFit, IKOptions, Solver
 from motiondb.recon.objects import ObjectFit, fit_object
 
@@ -29,14 +30,7 @@ OBJECT_FILE = "objects/{object_id}.urdf"
 """An object's model in a release, relative to its root (its mesh beside it)."""
 _FROM_MOTION = "../../"
 
-RECONSTRUCTION_TABLES = (
-    "root_poses",
-    "joint_angles",
-    "fit_frames",
-    "fit_summary",
-    "object_poses",
-    "subject_calibration",
-)
+RECONSTRUCTION_TABLES = stage_tables("reconstruct")
 
 
 @dataclass(frozen=True)
@@ -230,7 +224,8 @@ def object_table(motion_id: str, fits: list[ObjectFit], times: np.ndarray) -> pa
 
 def reconstruct(
     motion_id: str,
-    summary: Mapping,
+    n_frames: int,
+    rate_hz: float,
     markers: pa.Table,
     subjects: Mapping[str, tuple[float, float, MarkerSet]],
     objects: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
@@ -238,43 +233,30 @@ def reconstruct(
     calibrate_subject: bool = False,
     object_max_gap_s: float = 0.1,
 ) -> tuple[dict[str, pa.Table], list[SubjectFit], list[ObjectFit]]:
-    """All reconstruction tables of one ingested motion.
+    """All reconstruction tables of one motion of ``n_frames`` frames at ``rate_hz``.
 
-    ``summary`` is the motion's ingestion summary, ``subjects`` maps subject ids to (height m,
-    mass kg, marker set), ``objects`` maps object ids to (marker names, marker positions in the
-    object frame); ``calibrate_subject`` calibrates each subject's model to its markers first;
-    object pose gaps up to ``object_max_gap_s`` are interpolated.
+    ``subjects`` maps subject ids to (height m, mass kg, marker set), ``objects`` maps object
+    ids to (marker names, marker positions in the object frame), both in the motion's order;
+    ``calibrate_subject`` calibrates each subject's model to its markers first; object pose
+    gaps up to ``object_max_gap_s`` are interpolated.
     """
-    empty = {name: tables.empty(name) for name in RECONSTRUCTION_TABLES}
-    if summary["status"] != "ok":
-        return empty, [], []
-    n, rate = summary["n_frames"], summary["rate_hz"]
-    spec = summary["spec"]
     subject_fits = []
     parts: dict[str, list[pa.Table]] = {name: [] for name in RECONSTRUCTION_TABLES}
-    for subject in spec["subjects"]:
-        height, mass, marker_set = subjects[subject["id"]]
-        matrix = marker_matrix(markers, subject["id"], marker_set.labels, n)
-        result = fit_subject(
-            subject["id"],
-            height,
-            mass,
-            marker_set,
-            matrix,
-            rate,
-            options,
-            calibrate_subject,
-        )
+    for subject_id, (height, mass, marker_set) in subjects.items():
+        matrix = marker_matrix(markers, subject_id, marker_set.labels, n_frames)
+        result = fit_subject(subject_id, height, mass, marker_set, matrix, rate_hz, options,
+                             calibrate_subject)
         subject_fits.append(result)
         parts["subject_calibration"].append(calibration_table(motion_id, result))
         for name, table in subject_tables(motion_id, result, options.solver).items():
             parts[name].append(table)
     object_fits = []
-    for obj in spec.get("objects", []):
-        names, local = objects[obj["id"]]
-        matrix = marker_matrix(markers, obj["id"], names, n)
-        object_fits.append(fit_object(obj["id"], local, matrix, rate, object_max_gap_s))
-    parts["object_poses"].append(object_table(motion_id, object_fits, np.arange(n) / rate))
+    for object_id, (names, local) in objects.items():
+        matrix = marker_matrix(markers, object_id, names, n_frames)
+        object_fits.append(fit_object(object_id, local, matrix, rate_hz, object_max_gap_s))
+    parts["object_poses"].append(object_table(motion_id, object_fits,
+                                              np.arange(n_frames) / rate_hz))
+    empty = {name: tables.empty(name) for name in RECONSTRUCTION_TABLES}
     out = {name: pa.concat_tables(p) if p else empty[name] for name, p in parts.items()}
     return out, subject_fits, object_fits
 
@@ -355,36 +337,28 @@ def mmm_motions(
     return motions
 
 
-def reconstruct_from_raw(
-    raw_root: str,
-    summary: Mapping,
+def reconstruct_motion(
+    manifest: Manifest,
     markers: pa.Table,
     options: IKOptions,
     calibrate_subject: bool = False,
     object_max_gap_s: float = 0.1,
     sensor_frames: pa.Table | None = None,
 ) -> tuple[dict[str, pa.Table], list[MMMMotion], list[SubjectFit]]:
-    """Reconstruct an ingested motion, reading subject sizes, marker sets and object models
-    from the raw dataset; returns the tables, the MMM motions (with the ``sensor_frames``
-    streams) and the subject fits."""
-    spec = summary.get("spec") or {}
-    sets = markersets.resolve(raw_root, {s["marker_set"] for s in spec.get("subjects", [])})
-    subjects = {}
-    for s in spec.get("subjects", []):
-        subject = load_subject(raw_root, s["id"])
-        subjects[s["id"]] = (subject.height_m, subject.mass_kg, sets[s["marker_set"]])
-    objects = {}
-    for o in spec.get("objects", []):
-        model = load_object(raw_root, o["id"])
-        objects[o["id"]] = (
-            tuple(m.name for m in model.markers),
-            np.array([m.position_m for m in model.markers]),
-        )
+    """Reconstruct an ingested motion from its manifest (subject sizes and marker sets, object
+    marker layouts) and its markers; returns the tables, the MMM motions (with the
+    ``sensor_frames`` streams) and the subject fits."""
+    documents = {s.marker_set: (s.marker_set_file, s.marker_set_document)
+                 for s in manifest.subjects if s.marker_set_document is not None}
+    sets = markersets.resolve({s.marker_set for s in manifest.subjects}, documents)
+    subjects = {s.id: (s.height_m, s.mass_kg, sets[s.marker_set]) for s in manifest.subjects}
+    objects = {o.id: (tuple(m.name for m in o.markers),
+                      np.array([m.position_m for m in o.markers])) for o in manifest.objects}
     produced, subject_fits, object_fits = reconstruct(
-        summary["motion_id"], summary, markers, subjects, objects, options, calibrate_subject,
-        object_max_gap_s,
+        manifest.motion_id, manifest.n_frames, manifest.rate_hz, markers, subjects, objects,
+        options, calibrate_subject, object_max_gap_s,
     )
-    n = summary.get("n_frames") or 0
+    n = manifest.n_frames
     observed = {
         f.subject_id: (
             f.kin.marker_names,
@@ -396,7 +370,5 @@ def reconstruct_from_raw(
         o: (names, marker_matrix(markers, o, names, n)) for o, (names, _) in objects.items()
     }
     streams = sensor_streams(sensor_frames) if sensor_frames is not None else []
-    motions = mmm_motions(
-        subject_fits, object_fits, observed, summary.get("rate_hz") or 1.0, streams
-    )
+    motions = mmm_motions(subject_fits, object_fits, observed, manifest.rate_hz, streams)
     return produced, motions, subject_fits

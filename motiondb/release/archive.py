@@ -65,7 +65,7 @@ from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
 from motiondb.privacy import Gate, load_gate, require_clean
-from motiondb.raw.dataset import load_dataset_info, published_source
+from motiondb.raw.dataset import SUBJECTS_DIR, load_dataset_info, published_source
 from motiondb.recon.reconstruct import MODEL_FILE, OBJECT_FILE
 from motiondb.release import docs
 from motiondb.resources import TAXONOMY_DIR
@@ -519,6 +519,6 @@ def build_release(
     results have one."""
     release = plan_release(results, raw, part_max_mb=part_max_mb, date=date)
     report = Path(results) / "reports" / "privacy.json"
-    check_private(release, load_gate(raw, report if report.is_file() else None))
+    check_private(release, load_gate(raw / SUBJECTS_DIR, report if report.is_file() else None))
     return write_release(release, out, progress)
 

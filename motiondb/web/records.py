@@ -17,7 +17,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
-from motiondb.stage import STAGES
+from motiondb.layout import STAGES
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (

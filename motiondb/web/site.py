@@ -26,7 +26,7 @@ import numpy as np
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
-from motiondb.raw.dataset import load_dataset_info, published_source
+from motiondb.raw.dataset import SUBJECTS_DIR, load_dataset_info, published_source
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import Tree, load_tree
 from motiondb.web.examples import run_sql_examples
@@ -361,7 +361,9 @@ def build_site(
     records = motion_records(catalog, tree)
     counts = tag_counts(records, tree)
     env = environment(templates)
-    writer = SiteWriter(out, gate if gate is not None else Gate(private_values(raw_root)))
+    if gate is None:
+        gate = Gate(private_values(raw_root / SUBJECTS_DIR))
+    writer = SiteWriter(out, gate)
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
                     "depth": tree.depth(n.id), "count": counts[n.id],
                     "description": n.description} for n in tree.nodes}

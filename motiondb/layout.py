@@ -1,0 +1,178 @@
+"""The results layout: every path below the results folder, the per-motion tables with the
+stage that writes each, and the public names of local files.
+
+Imported by the Snakefile (``rules/common.smk``) and by the code, so that a path is written
+once. A results folder holds::
+
+    sample/                          the bundled sample's raw dataset (when no raw is configured)
+    motions/<id>/manifest.json       ingestion's manifest (motiondb.manifest), also its status
+    motions/<id>/<stage>.json        the status of each later stage (motiondb.stage)
+    motions/<id>/<table>.parquet     the motion's per-motion tables (PER_MOTION_TABLES)
+    motions/<id>/motion.xml          the MMM motion (reconstruction)
+    motions/<id>/video/              anonymised web videos, posters, thumbnails
+    tables/<table>.parquet           the dataset tables (TABLES)
+    reports/                         run.json, failures.csv, privacy.json
+    index/motiondb.duckdb            the DuckDB index
+    model/                           the reference model's report and exports
+    site/                            the static website
+    release/                         release archives (``snakemake release``)
+    logs/, benchmarks/               one per job
+
+Public names: a file below the raw dataset is ``raw/<path>``, a file below the results folder
+``derived/<path>`` (tables, site, messages); local folders are never published.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+STAGES = ("ingest", "reconstruct", "analysis", "video")
+"""The per-motion stages, in the order their data flows."""
+
+PER_MOTION_TABLES: dict[str, str] = {
+    "markers": "ingest",
+    "analog": "ingest",
+    "force_plates": "ingest",
+    "force_sensors": "ingest",
+    "imu": "ingest",
+    "sensor_frames": "ingest",
+    "events": "ingest",
+    "root_poses": "reconstruct",
+    "joint_angles": "reconstruct",
+    "fit_frames": "reconstruct",
+    "fit_summary": "reconstruct",
+    "object_poses": "reconstruct",
+    "subject_calibration": "reconstruct",
+    "com": "analysis",
+    "angular_momentum": "analysis",
+    "contacts": "analysis",
+    "support_poses": "analysis",
+    "videos": "video",
+}
+"""Every per-motion table and the stage that writes it (schemas: motiondb.db.tables)."""
+
+METADATA_TABLES = (
+    "dataset", "institutions", "projects", "subjects", "anthropometrics", "objects",
+    "object_markers",
+    "motions", "motion_stages", "motion_subjects", "motion_objects", "motion_tags", "files",
+)
+"""The dataset tables made from the raw metadata and the motions' manifests and statuses."""
+
+SUMMARY_TABLES = ("fit_quality",)
+"""The dataset tables summarising per-motion tables."""
+
+TABLES = (*METADATA_TABLES, *PER_MOTION_TABLES, *SUMMARY_TABLES)
+"""Every dataset table below ``tables/``, in the order the tables rule writes them."""
+
+RAW_PREFIX = "raw"
+"""Public name of the raw dataset folder."""
+DERIVED_PREFIX = "derived"
+"""Public name of the results folder."""
+
+
+def stage_tables(stage: str) -> tuple[str, ...]:
+    """The per-motion tables ``stage`` writes."""
+    if stage not in STAGES:
+        raise ValueError(f"unknown stage {stage!r}; expected one of {', '.join(STAGES)}")
+    return tuple(name for name, owner in PER_MOTION_TABLES.items() if owner == stage)
+
+
+def raw_path(relative: str | PurePosixPath) -> str:
+    """Public name of a file below the raw dataset (``relative``: its path there)."""
+    return f"{RAW_PREFIX}/{PurePosixPath(relative).as_posix()}"
+
+
+def raw_motion_file(motion_id: str, path: str) -> str:
+    """Public name of a motion's raw file (``path``: as its motion.yaml lists it)."""
+    return raw_path(f"motions/{motion_id}/{path}")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The paths of one results folder (``root``)."""
+
+    root: Path
+
+    def __init__(self, root: str | Path) -> None:
+        object.__setattr__(self, "root", Path(root))
+
+    # per motion
+    def motion_dir(self, motion_id: str) -> Path:
+        """A motion's folder of per-motion results."""
+        return self.root / "motions" / motion_id
+
+    def manifest(self, motion_id: str) -> Path:
+        """A motion's manifest (written by ingestion; also its ingestion status)."""
+        return self.motion_dir(motion_id) / "manifest.json"
+
+    def status(self, motion_id: str, stage: str) -> Path:
+        """The status file of a motion's stage (ingestion's is its manifest)."""
+        if stage == STAGES[0]:
+            return self.manifest(motion_id)
+        return self.motion_dir(motion_id) / f"{stage}.json"
+
+    def motion_table(self, motion_id: str, name: str) -> Path:
+        """A motion's per-motion table."""
+        return self.motion_dir(motion_id) / f"{name}.parquet"
+
+    def mmm(self, motion_id: str) -> Path:
+        """A motion's MMM XML file."""
+        return self.motion_dir(motion_id) / "motion.xml"
+
+    def videos(self, motion_id: str) -> Path:
+        """A motion's folder of web videos."""
+        return self.motion_dir(motion_id) / "video"
+
+    # dataset-wide
+    @property
+    def sample(self) -> Path:
+        """The bundled sample's raw dataset."""
+        return self.root / "sample"
+
+    def table(self, name: str) -> Path:
+        """A dataset table."""
+        return self.root / "tables" / f"{name}.parquet"
+
+    def report(self, name: str) -> Path:
+        """A report (``run.json``, ``failures.csv``, ``privacy.json``)."""
+        return self.root / "reports" / name
+
+    @property
+    def index(self) -> Path:
+        """The DuckDB index."""
+        return self.root / "index" / "motiondb.duckdb"
+
+    def model(self, name: str) -> Path:
+        """A reference model export (``mmm_report.json``, ``mmm.urdf``, ``mmm.osim``)."""
+        return self.root / "model" / name
+
+    @property
+    def site(self) -> Path:
+        """The static website's folder."""
+        return self.root / "site"
+
+    @property
+    def release(self) -> Path:
+        """The release folder."""
+        return self.root / "release"
+
+    def log(self, *parts: str) -> Path:
+        """A job's log (``parts``: the rule, then the motion's log file name when per motion)."""
+        return self.root.joinpath("logs", *parts)
+
+    def benchmark(self, *parts: str) -> Path:
+        """A job's Snakemake benchmark file."""
+        return self.root.joinpath("benchmarks", *parts)
+
+    # public names
+    def public(self, path: str | Path) -> str:
+        """Public name (``derived/...``) of a file below the results folder."""
+        return f"{DERIVED_PREFIX}/{Path(path).relative_to(self.root).as_posix()}"
+
+    def local(self, public: str) -> Path:
+        """The file below the results folder that a ``derived/...`` name stands for."""
+        head, _, rest = public.partition("/")
+        if head != DERIVED_PREFIX or not rest:
+            raise ValueError(f"not a {DERIVED_PREFIX}/ path: {public!r}")
+        return self.root / rest

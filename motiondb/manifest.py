@@ -1,0 +1,193 @@
+"""The per-motion manifest: what ingestion found out about one motion, for every later stage.
+
+Ingestion (:mod:`motiondb.raw.ingest`) is the one per-motion stage that reads the raw dataset;
+it writes ``motions/<id>/manifest.json`` (:mod:`motiondb.layout`), and every later stage is a
+function of the manifest, the motion's per-motion inputs and its options. The manifest is
+internal (it holds local paths and is never published); it is also ingestion's stage status
+(``motion_id``, ``status``, ``error``, read by :func:`motiondb.stage.read_status`).
+
+Units: seconds, hertz, metres, kilograms; object marker positions and mesh bounds in the
+object's frame. ``format`` is bumped whenever a field changes meaning.
+"""
+
+from __future__ import annotations
+
+import json
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from motiondb.errors import InputError
+from motiondb.files import write_atomic
+from motiondb.layout import raw_motion_file
+
+MANIFEST_FORMAT = 1
+
+Vector = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class FileEntry:
+    """A raw file of the motion: ``path`` as its motion.yaml lists it, ``source`` where it is
+    (links resolved; local, never published), size and SHA-256 (read once, by ingestion; for
+    public files only), and the sync offset (``t_file = t_c3d + sync_offset_s``)."""
+
+    path: str
+    kind: str
+    visibility: str
+    source: str
+    bytes: int | None = None
+    sha256: str | None = None
+    sync_offset_s: float | None = None
+    camera: str | None = None
+    blur_overrides: str | None = None  # a video's manual blur override file, where it is
+
+    def public_path(self, motion_id: str) -> str:
+        """The file's public name (``raw/motions/<id>/<path>``)."""
+        return raw_motion_file(motion_id, self.path)
+
+
+@dataclass(frozen=True)
+class SubjectEntry:
+    """A subject of the motion: size, marker set (MotionDB's own, or the dataset's own set with
+    its validated document and public file name, placed on the model by reconstruction), label
+    prefix, static trial, and what ingestion matched in the capture."""
+
+    id: str
+    height_m: float
+    mass_kg: float
+    marker_set: str
+    prefix: str = ""
+    static_trial: FileEntry | None = None
+    marker_set_file: str | None = None
+    marker_set_document: Mapping[str, Any] | None = None
+    detected_marker_set: str | None = None
+    n_markers: int | None = None
+
+
+@dataclass(frozen=True)
+class ObjectMarker:
+    """A marker of an object model at ``position_m`` in the object's frame."""
+
+    name: str
+    position_m: Vector
+
+
+@dataclass(frozen=True)
+class ObjectEntry:
+    """An object of the motion: its marker layout, label prefix, kind, and for environment
+    elements the bounds (low, high corner) of its mesh's vertices."""
+
+    id: str
+    kind: str
+    markers: tuple[ObjectMarker, ...]
+    prefix: str = ""
+    mesh_bounds_m: tuple[Vector, Vector] | None = None
+    n_markers: int | None = None
+
+
+@dataclass(frozen=True)
+class VideoEntry:
+    """A video of the motion as probed by ingestion, with its sync check."""
+
+    path: str
+    camera: str | None
+    codec: str
+    width: int
+    height: int
+    fps: float
+    n_frames: int
+    duration_s: float
+    sync_offset_s: float | None
+    sync_ok: bool
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """One motion as ingested: status, metadata, subjects, objects, files and capture facts.
+
+    A motion whose ingestion failed has ``status == "failed"`` and what was known before the
+    failure (nothing but its id when its motion.yaml could not be read)."""
+
+    motion_id: str
+    status: str
+    error: str | None = None
+    warnings: tuple[str, ...] = ()
+    raw_root: str | None = None  # local folder of the raw dataset (for public messages)
+    date: str | None = None
+    institution: str | None = None
+    project: str | None = None
+    comment: str | None = None
+    tags: tuple[str, ...] = ()
+    subjects: tuple[SubjectEntry, ...] = ()
+    objects: tuple[ObjectEntry, ...] = ()
+    files: tuple[FileEntry, ...] = ()
+    rate_hz: float | None = None
+    n_frames: int | None = None
+    duration_s: float | None = None
+    videos: tuple[VideoEntry, ...] = ()
+    analog_units: tuple[str, ...] = ()
+    rows: Mapping[str, int] = field(default_factory=dict)
+    withheld: tuple[Mapping[str, str], ...] = ()  # {path, sha256} never to be published
+    format: int = MANIFEST_FORMAT
+
+    @property
+    def ok(self) -> bool:
+        """Whether ingestion succeeded."""
+        return self.status == "ok"
+
+    @property
+    def c3d(self) -> FileEntry | None:
+        """The motion's C3D file (None when unknown)."""
+        return next((f for f in self.files if f.kind == "c3d"), None)
+
+    @property
+    def data_visibility(self) -> str | None:
+        """Visibility of the C3D file, which every datum derived from it inherits."""
+        return self.c3d.visibility if self.c3d else None
+
+    def to_json(self) -> str:
+        """The manifest file's text (keys in field order, deterministic)."""
+        return json.dumps(asdict(self), indent=1, ensure_ascii=False) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str, where: str | Path = "manifest.json") -> Manifest:
+        """A manifest from its text; InputError naming ``where`` for another format."""
+        doc = json.loads(text)
+        if doc.get("format") != MANIFEST_FORMAT:
+            raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
+                                    f"{doc.get('format')!r}: rerun ingestion")
+        return _build(cls, doc)
+
+
+def read_manifest(path: str | Path) -> Manifest:
+    """Read a manifest file."""
+    return Manifest.from_json(Path(path).read_text(encoding="utf-8"), path)
+
+
+def write_manifest(path: str | Path, manifest: Manifest) -> None:
+    """Write a manifest file atomically."""
+    write_atomic(path, manifest.to_json())
+
+
+def _build(kind: Any, value: Any) -> Any:
+    """``value`` (parsed JSON) as an instance of the type ``kind``."""
+    origin = typing.get_origin(kind)
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return None
+        kind = next(a for a in typing.get_args(kind) if a is not type(None))
+        origin = typing.get_origin(kind)
+    if isinstance(kind, type) and hasattr(kind, "__dataclass_fields__"):
+        hints = typing.get_type_hints(kind)
+        return kind(**{f.name: _build(hints[f.name], value[f.name])
+                       for f in fields(kind) if f.name in value})
+    if origin is tuple:
+        args = typing.get_args(kind)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_build(args[0], v) for v in value)
+        return tuple(_build(a, v) for a, v in zip(args, value, strict=True))
+    return value

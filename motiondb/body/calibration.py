@@ -41,6 +41,12 @@ Algorithm
     median error (swapped labels, a failed start) are dropped. Stop: relative cost decrease
     below ``tolerance``. No randomness: the result is deterministic.
 
+    The loops are hand-written on purpose: the same variable projection on
+    ``scipy.optimize.least_squares`` (trf with bounds, these Jacobians, linearly predicted
+    warm starts) reached the same held-out errors (within 1 %) in 2.4–9.5× the CPU time (an SVD
+    and solver overhead in every iteration of the many small pose fits, and a trust region
+    that approaches the bounds the offsets end on only slowly).
+
 The result carries a body model built by :func:`motiondb.body.model.scale` (``segment_lengths``) and
 a marker set with the usual offset semantics (fractions of body height in the segment frame,
 multiplied by ``segment.marker_scale``), so ``kinematics.build(cal.body, cal.markers)`` and

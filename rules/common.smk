@@ -3,8 +3,10 @@
 import os
 import sys
 from functools import cache
+from pathlib import Path
 
 from motiondb.body.model import DEFAULT_MODEL
+from motiondb.errors import InputError
 from motiondb.layout import STAGES, TABLES, Layout, stage_tables
 from motiondb.options import from_config
 from motiondb.raw import dataset as raw_dataset
@@ -71,20 +73,28 @@ def _entity_files(spec):
     return [str(p) for p in spec.definitions]
 
 
+@cache
+def _object_mesh(definition):
+    """The mesh file of an object file (none when the file has problems: ingestion reports
+    them)."""
+    try:
+        return [str(raw_dataset.load_object(RAW, Path(definition).stem).mesh_source)]
+    except InputError:
+        return []
+
+
 def motion_inputs(wildcards):
-    """Raw files one motion's ingestion reads: its metadata, its files and static trials, the
-    subjects, objects and dataset marker sets it names."""
+    """Raw files one motion's ingestion reads: its metadata, its files, static trials, videos
+    and their blur override files, the subjects, objects (and their meshes) and dataset marker
+    sets it names. Later stages read what ingestion found in its manifest."""
     spec = _motion_spec(wildcards.motion)
+    meshes = [m for p in spec.definitions if p.parent.name == "objects" for m in _object_mesh(p)]
     return {
         "spec": raw("motions", wildcards.motion, "motion.yaml"),
         "dataset": raw("dataset.yaml"),
-        "files": [str(p) for p in spec.files] + _entity_files(spec),
+        "files": sorted({str(p) for p in (*spec.files, *spec.videos)})
+        + _entity_files(spec) + meshes,
     }
-
-
-def video_inputs(wildcards):
-    """A motion's raw videos and their manual blur override files (those that exist)."""
-    return [str(p) for p in _motion_spec(wildcards.motion).videos]
 
 
 def motion_manifests(wildcards):

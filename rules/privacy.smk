@@ -15,7 +15,7 @@ rule privacy:
     output:
         LAYOUT.report("privacy.json"),
     params:
-        raw=RAW,
+        private=raw("subjects"),
     log:
         LAYOUT.log("privacy.log"),
     conda:

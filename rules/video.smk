@@ -4,7 +4,6 @@
 rule video_motion:
     input:
         manifest=LAYOUT.manifest("{motion}"),
-        videos=video_inputs,
     output:
         table=LAYOUT.motion_table("{motion}", "videos"),
         folder=directory(LAYOUT.videos("{motion}")),

@@ -7,14 +7,13 @@ from _helpers import configure_logging
 
 from motiondb import privacy
 from motiondb.files import write_atomic
-from motiondb.raw.dataset import SUBJECTS_DIR
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # noqa: F821
 withheld = {}
 for path in [*inputs.manifests, *inputs.statuses]:
     withheld |= privacy.withheld_of(json.loads(Path(path).read_text(encoding="utf-8")))
-gate = privacy.Gate(privacy.private_values(Path(params.raw) / SUBJECTS_DIR), withheld)
+gate = privacy.Gate(privacy.private_values(params.private), withheld)
 findings = privacy.check_tables(gate, {Path(p).stem: p for p in inputs.tables})
 for finding in findings:
     log.error("%s", finding)

@@ -24,10 +24,9 @@ from motiondb.manifest import (
 from motiondb.resources import PROJECT_ROOT
 
 PACKAGE = PROJECT_ROOT / "motiondb"
-RAW_READING_RULES = {"ingest_motion", "tables", "privacy", "release"}
-"""The rules that carry the raw folder: ingestion, the dataset tables, the privacy gate's own
-rule and the release."""
-GATE_RULES = {"index", "site"}
+RAW_READING_RULES = {"ingest_motion", "tables", "release"}
+"""The rules that carry the raw folder: ingestion, the dataset tables and the release."""
+GATE_RULES = {"privacy", "index", "site"}
 """Rules that apply the privacy gate, which reads the subjects' private values (params.private)."""
 LATER_STAGES = ("recon", "analysis", "media", "web", "db/index.py", "db/query.py")
 """Code of the stages after ingestion: it must not load the raw dataset."""

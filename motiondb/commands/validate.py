@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from motiondb.body.markersets import known_ids
-from motiondb.body.markersets import problems as marker_set_problems
 from motiondb.errors import DatasetError, InputError
 from motiondb.formats.c3d import read_c3d
 from motiondb.raw.dataset import Problem, RawDataset, load_dataset, printable
+from motiondb.raw.markersets import known_ids
+from motiondb.raw.markersets import problems as marker_set_problems
 from motiondb.taxonomy import load_tree
 
 Status = Literal["valid", "problems", "unusable"]

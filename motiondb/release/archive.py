@@ -519,6 +519,7 @@ def build_release(
     results have one."""
     release = plan_release(results, raw, part_max_mb=part_max_mb, date=date)
     report = Path(results) / "reports" / "privacy.json"
-    check_private(release, load_gate(raw / SUBJECTS_DIR, report if report.is_file() else None))
+    check_private(release, load_gate(Path(raw) / SUBJECTS_DIR,
+                                     report if report.is_file() else None))
     return write_release(release, out, progress)
 

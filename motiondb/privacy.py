@@ -39,7 +39,8 @@ import pyarrow.parquet as pq
 
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
-from motiondb.raw.dataset import SUBJECTS_DIR, read_yaml
+from motiondb.raw.documents import read_yaml
+from motiondb.raw.folder import SUBJECTS_DIR
 
 MIN_TEXT_LENGTH = 3
 MIN_DIGITS = 5

@@ -3,7 +3,9 @@ import os
 import sys
 from functools import cache
 
-from motiondb.raw import dataset as raw_dataset
+from motiondb.raw.loader import validate_dataset
+from motiondb.raw.messages import problems_report
+from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
 from motiondb.body.markersets import known_ids, problems as marker_set_problems
 from motiondb.stage import STAGES
 from motiondb.taxonomy import load_tree
@@ -40,20 +42,20 @@ def motion_ids():
 def _motion_folders():
     """The raw dataset's motion folders, listed once; its problems are printed once (a short
     list; not fatal: the motions concerned fail alone)."""
-    problems = raw_dataset.validate_dataset(
+    problems = validate_dataset(
         RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW)
     ) + [str(e) for e in marker_set_problems(RAW)]
     if problems:
-        print(raw_dataset.problems_report(RAW, problems), file=sys.stderr)
-    return raw_dataset.motion_folders(RAW)
+        print(problems_report(RAW, problems), file=sys.stderr)
+    return motion_folders(RAW)
 
 
 @cache
 def _motion_spec(motion):
-    """The raw files one motion reads (motiondb.raw.dataset.PlannedInputs), as far as its
+    """The raw files one motion reads (motiondb.raw.planning.PlannedInputs), as far as its
     motion.yaml can be read: a motion with problems still gets the inputs it names, so that
     fixing them reruns it (ingestion reports the problems)."""
-    return raw_dataset.planned_inputs(RAW, motion)
+    return planned_inputs(RAW, motion)
 
 
 def _entity_files(spec):
@@ -118,7 +120,7 @@ def motion_tables(wildcards):
 def metadata_files(wildcards):
     """The raw dataset's description, subject and object files (after the sample exists)."""
     motion_ids()
-    return [str(p) for p in raw_dataset.definition_files(RAW)]
+    return [str(p) for p in definition_files(RAW)]
 
 
 def all_outputs(wildcards):

@@ -8,8 +8,9 @@ from motiondb.body.markersets import dataset_marker_sets
 from motiondb.body.model import load_marker_sets
 from motiondb.db import tables
 from motiondb.files import write_atomic
-from motiondb.raw.dataset import DatasetError, load_object, load_subject
 from motiondb.raw.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
+from motiondb.raw.loader import load_object, load_subject
+from motiondb.raw.messages import DatasetError
 from motiondb.stage import public_message
 from motiondb.taxonomy import load_tree
 

@@ -9,7 +9,7 @@ from _helpers import configure_logging
 from motiondb.db import tables
 from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
-from motiondb.raw.dataset import load_dataset_info
+from motiondb.raw.loader import load_dataset_info
 from motiondb.stage import STAGES
 from motiondb.taxonomy import load_tree
 

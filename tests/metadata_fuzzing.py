@@ -587,7 +587,7 @@ def _crash_site(exc: BaseException) -> str:
 def _escapes(motions: Sequence[Any], objects: Sequence[Any], planned: Sequence[Path],
              root: Path) -> list[str]:
     """What the loader accepted that it must not (see the module docstring)."""
-    from motiondb.raw.dataset import VISIBILITY_ORDER
+    from motiondb.raw.records import VISIBILITY_ORDER
 
     real_root = Path(os.path.realpath(root))
     private_area = Path(os.path.realpath(root / "subjects"))
@@ -629,34 +629,41 @@ def _load_everything(root: Path) -> tuple[list[str], list[Any], list[Any], list[
     """The loader's whole surface on `root`: problem messages, accepted motions and objects,
     planning inputs, and what the single loaders accepted that load_dataset did not list."""
     from motiondb.errors import InputError
-    from motiondb.raw import dataset as d
+    from motiondb.raw.loader import load_dataset, load_motion, load_object, load_subject
+    from motiondb.raw.messages import DatasetError
+    from motiondb.raw.planning import (
+        definition_files,
+        layout_problems,
+        motion_folders,
+        planned_inputs,
+    )
 
     messages: list[str] = []
     motions: dict[str, Any] = {}
     objects: list[Any] = []
     odd: list[str] = []
     try:
-        dataset = d.load_dataset(root, **_options())
-    except d.DatasetError as exc:
+        dataset = load_dataset(root, **_options())
+    except DatasetError as exc:
         messages += [str(e) for e in exc.errors]
     else:
         messages += [p.message for p in dataset.problems]
         motions.update((m.id, m) for m in dataset.motions)
         objects += dataset.objects
-    folders = d.motion_folders(root)
-    planned = [*d.definition_files(root)]
+    folders = motion_folders(root)
+    planned = [*definition_files(root)]
     for name in (*folders.ids, *folders.rejected):
-        planned += [p for group in d.planned_inputs(root, name) for p in group]
+        planned += [p for group in planned_inputs(root, name) for p in group]
         try:
-            spec = d.load_motion(root, name, **_options())
+            spec = load_motion(root, name, **_options())
         except InputError as exc:
             messages.append(str(exc))
             continue
         if name not in folders.folders:
             odd.append(f"load_motion accepted {name!r}, which is not a motion folder")
         motions.setdefault(spec.id, spec)
-    messages += [str(e) for e in d.layout_problems(root)]
-    for folder, load in (("subjects", d.load_subject), ("objects", d.load_object)):
+    messages += [str(e) for e in layout_problems(root)]
+    for folder, load in (("subjects", load_subject), ("objects", load_object)):
         stems = sorted(n[:-5] for n in os.listdir(root / folder) if n.endswith(".yaml")) \
             if (root / folder).is_dir() else []
         for stem in stems:

@@ -15,19 +15,15 @@ import pytest
 import yaml
 
 from motiondb.errors import InputError
-from motiondb.raw.dataset import (
-    ANTHROPOMETRIC_NAMES,
-    DatasetError,
-    FileKind,
-    ObjectKind,
-    Sex,
-    Visibility,
+from motiondb.raw.loader import (
     load_dataset,
     load_motion,
     load_object,
     load_subject,
     validate_dataset,
 )
+from motiondb.raw.messages import DatasetError
+from motiondb.raw.records import ANTHROPOMETRIC_NAMES, FileKind, ObjectKind, Sex, Visibility
 from motiondb.resources import SCHEMA_DIR
 
 FILES: dict[str, str] = {

@@ -19,14 +19,14 @@ import pytest
 import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
-from motiondb.raw.dataset import (
-    DatasetError,
+from motiondb.raw.loader import (
     load_dataset,
     load_motion,
     load_object,
     load_subject,
     validate_dataset,
 )
+from motiondb.raw.messages import DatasetError
 
 SECRET = "Jane Roe"  # the private name of subjects/s01.yaml in FILES
 
@@ -55,7 +55,7 @@ def _in_child(root: Path, timeout_s: float = 30, memory_mb: int = 2048) -> list[
     code = (
         "import json, resource, sys\n"
         f"resource.setrlimit(resource.RLIMIT_AS, ({memory_mb << 20}, {memory_mb << 20}))\n"
-        "from motiondb.raw.dataset import validate_dataset\n"
+        "from motiondb.raw.loader import validate_dataset\n"
         "print(json.dumps(validate_dataset(sys.argv[1])))\n"
     )
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}

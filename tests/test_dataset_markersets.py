@@ -13,8 +13,9 @@ import yaml
 from motiondb.body.markersets import dataset_marker_sets, known_ids, resolve
 from motiondb.body.model import load_marker_sets
 from motiondb.commands import validate
-from motiondb.raw.dataset import DatasetError, load_motion, load_object, load_subject
 from motiondb.raw.ingest import ingest_motion
+from motiondb.raw.loader import load_motion, load_object, load_subject
+from motiondb.raw.messages import DatasetError
 from motiondb.recon.ik import IKOptions
 from motiondb.recon.reconstruct import reconstruct_from_raw
 from motiondb.sample.writer import write_scale_sample

@@ -12,11 +12,11 @@ import pytest
 import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
-from motiondb.raw.dataset import (
-    DatasetError,
+from motiondb.raw.loader import load_dataset
+from motiondb.raw.messages import DatasetError
+from motiondb.raw.planning import (
     definition_files,
     layout_problems,
-    load_dataset,
     motion_folders,
     motion_source,
     planned_inputs,

@@ -16,8 +16,8 @@ from motiondb.commands.inspection import marker_set_labels
 from motiondb.errors import InputError
 from motiondb.formats.c3d import C3DRecording, parse_c3d, read_c3d
 from motiondb.formats.c3d_writer import c3d_bytes
-from motiondb.raw.dataset import MotionFile, MotionSpec, MotionSubject
 from motiondb.raw.ingest import assign_markers
+from motiondb.raw.records import MotionFile, MotionSpec, MotionSubject
 
 MARKER_SETS = marker_set_labels()
 CMU = MARKER_SETS["cmu"]

@@ -19,8 +19,8 @@ from motiondb.db.tables import TABLES, to_arrow
 from motiondb.formats.c3d import read_c3d
 from motiondb.formats.c3d_writer import write_c3d
 from motiondb.privacy import Gate, private_values, private_values_of
-from motiondb.raw.dataset import load_object, load_subject
 from motiondb.raw.ingest import ingest_motion
+from motiondb.raw.loader import load_object, load_subject
 from motiondb.sample.writer import write_scale_sample
 from motiondb.taxonomy import load_tree
 from motiondb.web.site import environment

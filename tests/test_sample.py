@@ -14,7 +14,7 @@ from motiondb.body.kinematics import segment_poses
 from motiondb.body.model import load_marker_sets
 from motiondb.formats import c3d
 from motiondb.media import video
-from motiondb.raw.dataset import load_dataset
+from motiondb.raw.loader import load_dataset
 from motiondb.sample import synthetic
 from motiondb.sample.writer import OBJECTS, SUBJECTS, subject_kinematics, write_sample
 from motiondb.taxonomy import load_tree

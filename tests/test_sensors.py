@@ -11,8 +11,8 @@ import pytest
 from motiondb.body.model import load_marker_sets
 from motiondb.errors import InputError
 from motiondb.formats.mmm import MMMMotion, SensorStream, mmm_to_string, parse_mmm
-from motiondb.raw.dataset import load_object, load_subject
 from motiondb.raw.ingest import ingest_motion, resample_to_frames
+from motiondb.raw.loader import load_object, load_subject
 from motiondb.recon.reconstruct import sensor_streams
 from motiondb.taxonomy import load_tree
 

@@ -1,5 +1,5 @@
 """`motiondb validate RAW`: every problem and a summary, the exit status, --json, --deep; and the
-short report the workflow's planning prints (motiondb.raw.dataset.problems_report)."""
+short report the workflow's planning prints (motiondb.raw.messages.problems_report)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from motiondb.cli import main
-from motiondb.raw.dataset import printable, problems_report, validate_dataset
+from motiondb.raw.loader import validate_dataset
+from motiondb.raw.messages import printable, problems_report
 from motiondb.sample.writer import write_scale_sample
 
 

@@ -1,5 +1,5 @@
 # Schema of <root>/dataset.yaml: what the raw dataset is, who recorded it, how to cite it.
-# Written in YAML, applied as JSON Schema Draft 2020-12 by motiondb.raw.dataset. The `description`
+# Written in YAML, applied as JSON Schema Draft 2020-12 by motiondb.raw.documents. The `description`
 # of a constrained value is used verbatim as the "expected ..." part of error messages.
 # $defs/slug is the one definition of ids (also for subject, object and motion ids).
 $schema: https://json-schema.org/draft/2020-12/schema

@@ -1,7 +1,7 @@
 # Schema of <root>/motions/<id>/motion.yaml: one recorded trial and its files.
 # The motion id is the folder name (a slug, see dataset.yaml). File paths are relative to the
 # motion folder. References to subjects, objects, institutions, projects, tags and marker sets
-# are checked by motiondb.raw.dataset after this schema, which gives "did you mean" suggestions;
+# are checked by motiondb.raw.checks after this schema, which gives "did you mean" suggestions;
 # so are repeated tags and files (also through links), and the files on disk.
 $schema: https://json-schema.org/draft/2020-12/schema
 $id: https://motiondb.invalid/schemas/motion.yaml

@@ -1,7 +1,7 @@
 # Schema of <root>/subjects/<id>.yaml: one recorded person. The id is the file name.
 # Height and mass in SI units, manual anthropometric measurements in millimetres (KIT database
 # convention). `private` is kept apart by the loader and never published. Plausibility checks
-# that compare values (e.g. a measurement below the body height) are done by motiondb.raw.dataset.
+# that compare values (e.g. a measurement below the body height) are done by motiondb.raw.checks.
 $schema: https://json-schema.org/draft/2020-12/schema
 $id: https://motiondb.invalid/schemas/subject.yaml
 title: MotionDB subject

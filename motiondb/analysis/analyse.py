@@ -24,7 +24,7 @@ from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS, BodyModel
 from motiondb.db import tables
 from motiondb.formats.mmm import MMMMotion
-from motiondb.raw.dataset import load_object, load_subject
+from motiondb.raw.loader import load_object, load_subject
 
 ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
 

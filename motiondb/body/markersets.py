@@ -19,7 +19,8 @@ import numpy as np
 
 from motiondb.body.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model
 from motiondb.errors import InputError
-from motiondb.raw.dataset import DatasetError, load_marker_set_documents
+from motiondb.raw.loader import load_marker_set_documents
+from motiondb.raw.messages import DatasetError
 
 LANDMARK_SET = "kit"
 """The marker set whose markers are the model's anatomical landmarks."""

@@ -21,7 +21,9 @@ from motiondb.body.markersets import known_ids
 from motiondb.body.markersets import problems as marker_set_problems
 from motiondb.errors import InputError
 from motiondb.formats.c3d import read_c3d
-from motiondb.raw.dataset import DatasetError, Problem, RawDataset, load_dataset, printable
+from motiondb.raw.loader import load_dataset
+from motiondb.raw.messages import DatasetError, Problem, printable
+from motiondb.raw.records import RawDataset
 from motiondb.taxonomy import load_tree
 
 Status = Literal["valid", "problems", "unusable"]

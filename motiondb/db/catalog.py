@@ -17,16 +17,10 @@ import pyarrow.parquet as pq
 from motiondb.db import tables
 from motiondb.errors import InputError
 from motiondb.files import sha256
-from motiondb.raw.dataset import (
-    OBJECTS_DIR,
-    SUBJECTS_DIR,
-    DatasetInfo,
-    ObjectModel,
-    Subject,
-    definition_files,
-    load_object,
-    load_subject,
-)
+from motiondb.raw.folder import OBJECTS_DIR, SUBJECTS_DIR
+from motiondb.raw.loader import load_object, load_subject
+from motiondb.raw.planning import definition_files
+from motiondb.raw.records import DatasetInfo, ObjectModel, Subject
 from motiondb.stage import StageStatus, read_status
 from motiondb.taxonomy import Tree
 

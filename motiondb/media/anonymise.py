@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 from motiondb.errors import InputError, MotionDBError
-from motiondb.raw.dataset import read_yaml
+from motiondb.raw.documents import read_yaml
 
 Box = tuple[int, int, int, int]  # x, y, width, height in pixels
 MODEL_PACKAGE, MODEL_FILE = "deface", "centerface.onnx"

@@ -31,7 +31,7 @@ from PIL import Image
 from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.media import anonymise, video
-from motiondb.raw.dataset import published_source
+from motiondb.raw.planning import published_source
 from motiondb.stage import StageStatus
 
 POSTER_QUALITY = 90

@@ -23,7 +23,8 @@ from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.formats import c3d
 from motiondb.media import video
-from motiondb.raw.dataset import MotionSpec, ObjectModel, Subject, load_motion
+from motiondb.raw.loader import load_motion
+from motiondb.raw.records import MotionSpec, ObjectModel, Subject
 from motiondb.recon.objects import layout_warning
 
 _IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")

@@ -18,7 +18,7 @@ from motiondb.body.model import ROOT_JOINTS, MarkerSet, load_model, scale
 from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.formats.mmm import MMMMotion, SensorStream
-from motiondb.raw.dataset import load_object, load_subject
+from motiondb.raw.loader import load_object, load_subject
 from motiondb.recon.ik import FrameFit, IKOptions, Solver
 from motiondb.recon.objects import ObjectFit, fit_object
 

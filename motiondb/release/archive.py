@@ -65,7 +65,8 @@ from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
 from motiondb.privacy import Gate, load_gate, require_clean
-from motiondb.raw.dataset import load_dataset_info, published_source
+from motiondb.raw.loader import load_dataset_info
+from motiondb.raw.planning import published_source
 from motiondb.recon.reconstruct import MODEL_FILE, OBJECT_FILE
 from motiondb.release import docs
 from motiondb.resources import TAXONOMY_DIR

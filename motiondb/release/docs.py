@@ -20,7 +20,7 @@ import pyarrow as pa
 import yaml
 
 from motiondb.db.tables import TABLES
-from motiondb.raw.dataset import DatasetInfo
+from motiondb.raw.records import DatasetInfo
 from motiondb.resources import CONFIG_DIR
 
 TEMPLATE_DIR = CONFIG_DIR / "release"

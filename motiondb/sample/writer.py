@@ -1,7 +1,7 @@
 """The bundled synthetic sample dataset: a raw dataset folder with known ground truth.
 
 :func:`write_sample` writes, deterministically (same bytes on every run), a raw dataset in the
-layout of :mod:`motiondb.raw.dataset`: three subjects of different size, object models with meshes,
+layout of :mod:`motiondb.raw.folder`: three subjects of different size, object models with meshes,
 and motions covering walking at several speeds and directions, running, turning, stairs, a beam,
 push recovery with a hand-held force sensor and a chest IMU, manipulation of tracked objects,
 two subjects in one capture and a recording with marker gaps and noise. Each motion is made by

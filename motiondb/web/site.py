@@ -26,7 +26,8 @@ import numpy as np
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
-from motiondb.raw.dataset import load_dataset_info, published_source
+from motiondb.raw.loader import load_dataset_info
+from motiondb.raw.planning import published_source
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import Tree, load_tree
 from motiondb.web.examples import run_sql_examples

@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
-from motiondb.raw.dataset import read_yaml
+from motiondb.raw.documents import read_yaml
 
 MIN_TEXT_LENGTH = 3
 MIN_DIGITS = 5

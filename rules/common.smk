@@ -9,8 +9,10 @@ from motiondb.body.model import DEFAULT_MODEL
 from motiondb.errors import InputError
 from motiondb.layout import STAGES, TABLES, Layout, stage_tables
 from motiondb.options import from_config
-from motiondb.raw import dataset as raw_dataset
+from motiondb.raw.loader import load_object, validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
+from motiondb.raw.messages import problems_report
+from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
 from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
@@ -53,20 +55,20 @@ def motion_ids():
 def _motion_folders():
     """The raw dataset's motion folders, listed once; its problems are printed once (a short
     list; not fatal: the motions concerned fail alone)."""
-    problems = raw_dataset.validate_dataset(
+    problems = validate_dataset(
         RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW)
     ) + [str(e) for e in marker_set_problems(RAW)]
     if problems:
-        print(raw_dataset.problems_report(RAW, problems), file=sys.stderr)
-    return raw_dataset.motion_folders(RAW)
+        print(problems_report(RAW, problems), file=sys.stderr)
+    return motion_folders(RAW)
 
 
 @cache
 def _motion_spec(motion):
-    """The raw files one motion reads (motiondb.raw.dataset.PlannedInputs), as far as its
+    """The raw files one motion reads (motiondb.raw.planning.PlannedInputs), as far as its
     motion.yaml can be read: a motion with problems still gets the inputs it names, so that
     fixing them reruns it (ingestion reports the problems)."""
-    return raw_dataset.planned_inputs(RAW, motion)
+    return planned_inputs(RAW, motion)
 
 
 def _entity_files(spec):
@@ -78,7 +80,7 @@ def _object_mesh(definition):
     """The mesh file of an object file (none when the file has problems: ingestion reports
     them)."""
     try:
-        return [str(raw_dataset.load_object(RAW, Path(definition).stem).mesh_source)]
+        return [str(load_object(RAW, Path(definition).stem).mesh_source)]
     except InputError:
         return []
 
@@ -125,7 +127,7 @@ def site_per_motion(wildcards):
 def metadata_files(wildcards):
     """The raw dataset's description, subject and object files (after the sample exists)."""
     motion_ids()
-    return [str(p) for p in raw_dataset.definition_files(RAW)]
+    return [str(p) for p in definition_files(RAW)]
 
 
 def all_outputs(wildcards):

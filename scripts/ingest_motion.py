@@ -8,8 +8,8 @@ from motiondb.db import tables
 from motiondb.errors import DatasetError
 from motiondb.manifest import write_manifest
 from motiondb.raw import markersets
-from motiondb.raw.dataset import load_object, load_subject
 from motiondb.raw.ingest import PER_MOTION_TABLES, failed_ingest, ingest_motion
+from motiondb.raw.loader import load_object, load_subject
 from motiondb.stage import public_message
 from motiondb.taxonomy import load_tree
 

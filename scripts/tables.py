@@ -10,7 +10,7 @@ from motiondb.db import tables
 from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
 from motiondb.layout import PER_MOTION_TABLES, STAGES, TABLES
-from motiondb.raw.dataset import load_dataset_info
+from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821

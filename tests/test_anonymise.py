@@ -17,7 +17,7 @@ from PIL import Image
 from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.media import anonymise, publish
-from motiondb.raw.dataset import blur_overrides_of
+from motiondb.raw.planning import blur_overrides_of
 
 FRAMES = 12  # first 0.2 s of the 60 fps reference videos: keeps the test fast
 FACES = Path(__file__).parent / "data" / "reference_video_faces.yaml"

@@ -15,18 +15,14 @@ import pytest
 import yaml
 
 from motiondb.errors import DatasetError, InputError
-from motiondb.raw.dataset import (
-    ANTHROPOMETRIC_NAMES,
-    FileKind,
-    ObjectKind,
-    Sex,
-    Visibility,
+from motiondb.raw.loader import (
     load_dataset,
     load_motion,
     load_object,
     load_subject,
     validate_dataset,
 )
+from motiondb.raw.records import ANTHROPOMETRIC_NAMES, FileKind, ObjectKind, Sex, Visibility
 from motiondb.resources import SCHEMA_DIR
 
 FILES: dict[str, str] = {

@@ -20,7 +20,7 @@ import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
 from motiondb.errors import DatasetError
-from motiondb.raw.dataset import (
+from motiondb.raw.loader import (
     load_dataset,
     load_motion,
     load_object,

@@ -14,8 +14,8 @@ from motiondb.body.markersets import resolve
 from motiondb.body.model import load_marker_sets
 from motiondb.commands import validate
 from motiondb.errors import DatasetError
-from motiondb.raw.dataset import load_motion, load_object, load_subject
 from motiondb.raw.ingest import ingest_motion
+from motiondb.raw.loader import load_motion, load_object, load_subject
 from motiondb.raw.markersets import dataset_documents, known_ids, labels
 from motiondb.recon.ik import IKOptions
 from motiondb.recon.reconstruct import reconstruct_motion

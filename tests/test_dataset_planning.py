@@ -13,10 +13,10 @@ import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
 from motiondb.errors import DatasetError
-from motiondb.raw.dataset import (
+from motiondb.raw.loader import load_dataset
+from motiondb.raw.planning import (
     definition_files,
     layout_problems,
-    load_dataset,
     motion_folders,
     motion_source,
     planned_inputs,

@@ -19,9 +19,11 @@ from typing import Literal
 
 from motiondb.errors import DatasetError, InputError
 from motiondb.formats.c3d import read_c3d
-from motiondb.raw.dataset import Problem, RawDataset, load_dataset, printable
+from motiondb.raw.loader import load_dataset
 from motiondb.raw.markersets import known_ids
 from motiondb.raw.markersets import problems as marker_set_problems
+from motiondb.raw.messages import Problem, printable
+from motiondb.raw.records import RawDataset
 from motiondb.taxonomy import load_tree
 
 Status = Literal["valid", "problems", "unusable"]

@@ -33,16 +33,10 @@ from motiondb.manifest import (
     VideoEntry,
 )
 from motiondb.media import video
-from motiondb.raw.dataset import (
-    MOTIONS_DIR,
-    MotionFile,
-    MotionSpec,
-    ObjectModel,
-    Subject,
-    blur_overrides_of,
-    load_motion,
-    published_source,
-)
+from motiondb.raw.folder import MOTIONS_DIR
+from motiondb.raw.loader import load_motion
+from motiondb.raw.planning import blur_overrides_of, published_source
+from motiondb.raw.records import MotionFile, MotionSpec, ObjectModel, Subject
 from motiondb.recon.objects import layout_warning
 
 _IMU_CHANNEL = re.compile(r"^(?P<sensor>.+)\.(?P<kind>Acc|Gyr)(?P<axis>[XYZ])$")

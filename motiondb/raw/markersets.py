@@ -14,7 +14,7 @@ from typing import Any
 from motiondb.body import markersets
 from motiondb.body.model import load_marker_set_labels
 from motiondb.errors import DatasetError, InputError
-from motiondb.raw.dataset import load_marker_set_documents
+from motiondb.raw.loader import load_marker_set_documents
 
 Document = tuple[Path, dict[str, Any]]
 

@@ -55,7 +55,7 @@ def _in_child(root: Path, timeout_s: float = 30, memory_mb: int = 2048) -> list[
     code = (
         "import json, resource, sys\n"
         f"resource.setrlimit(resource.RLIMIT_AS, ({memory_mb << 20}, {memory_mb << 20}))\n"
-        "from motiondb.raw.dataset import validate_dataset\n"
+        "from motiondb.raw.loader import validate_dataset\n"
         "print(json.dumps(validate_dataset(sys.argv[1])))\n"
     )
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}

@@ -69,7 +69,7 @@ def test_later_stages_do_not_load_the_raw_dataset() -> None:
     assert len(files) > 15
     for path in files:
         raw = {m for m in _imports(path) if m.startswith("motiondb.raw")}
-        allowed = {"motiondb.raw.dataset", "motiondb.raw.dataset.read_yaml"}  # safe YAML reader
+        allowed = {"motiondb.raw.documents", "motiondb.raw.documents.read_yaml"}  # safe YAML
         assert raw <= allowed, f"{path.relative_to(PROJECT_ROOT)} imports {sorted(raw)}"
     scripts = {p.name: _imports(p) for p in (PROJECT_ROOT / "scripts").glob("*.py")}
     for name in ("reconstruct_motion.py", "analyse_motion.py", "video.py", "index.py"):

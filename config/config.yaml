@@ -23,7 +23,7 @@ ik:
   object_max_gap_s: 0.1
   joint_set: markers
   marker_weights: {}
-# Web videos (rules/video.smk, motiondb/webvideo.py, motiondb/anonymise.py): longest side of
+# Web videos (rules/video.smk, motiondb/media/publish.py, motiondb/media/anonymise.py): longest side of
 # the transcode (px), thumbnails in the strip; the CenterFace face detector runs on frames scaled
 # to each short side in detect_short_sides_px, on every detect_every-th frame, and faces are
 # followed for follow_frames frames around each detection; face_model: the detector's ONNX file
@@ -39,7 +39,7 @@ video:
 # than stage_timeout_s seconds becomes that motion's failure, the others go on (0: no limit).
 limits:
   stage_timeout_s: 7200
-# Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release.py):
+# Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release/archive.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
 # YYYY-MM-DD (empty: the day of SOURCE_DATE_EPOCH, else of the build, UTC). Version, name and
 # license come from dataset.yaml.

@@ -1,5 +1,5 @@
 # Release archives (`snakemake release`): reproducible, checksummed tarballs of the published
-# dataset below <results>/release (layout in motiondb/release.py). Not part of `all`: it copies
+# dataset below <results>/release (layout in motiondb/release/archive.py). Not part of `all`: it copies
 # every published file into compressed archives once more, a maintainer's publishing step.
 # Inputs: what the archives hold (tables, MMM XML, the motions' raw files and anonymised
 # videos, taxonomy) and what they are made from (dataset, subject and object files, templates).

@@ -51,7 +51,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from motiondb.body.kinematics import Kinematics, build, marker_positions
-from motiondb.body.model import MarkerSet, load_marker_sets, load_model, scale
+from motiondb.body.model import ROOT_RPY, MarkerSet, load_marker_sets, load_model, scale
 from motiondb.formats import c3d
 from motiondb.formats.mmm import read_mmm
 from motiondb.formats.osim import to_osim
@@ -182,7 +182,7 @@ def _kit_case(frames: int) -> Case | str:
     columns = [index[n] for n in motion.joint_names]
     reference = np.zeros((len(motion.joint_angles_rad), kin.nq))
     reference[:, :3] = motion.root_position_m
-    reference[:, 3:6] = motion.root_rpy_rad[:, ::-1]  # (roll, pitch, yaw) -> (yaw, pitch, roll)
+    reference[:, ROOT_RPY] = motion.root_rpy_rad
     reference[:, columns] = motion.joint_angles_rad
     n = min(frames, len(markers), len(reference))
     rate = 1.0 / float(np.median(np.diff(motion.marker_times_s)))

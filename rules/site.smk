@@ -15,6 +15,7 @@ SITE_PER_MOTION = (
 rule site:
     input:
         tables=[results("tables", f"{name}.parquet") for name in TABLES],
+        index=results("index", "motiondb.duckdb"),
         per_motion=lambda w: [
             results("motions", m, name) for m in motion_ids() for name in SITE_PER_MOTION
         ],

@@ -1,4 +1,5 @@
-"""Snakemake entry point: build the static website from the tables and per-motion results."""
+"""Snakemake entry point: build the static website from the tables, the index and per-motion
+results."""
 
 from pathlib import Path
 
@@ -8,10 +9,10 @@ from motiondb.privacy import load_gate
 from motiondb.web.site import build_site
 
 log = configure_logging(snakemake)  # noqa: F821
-params, output = snakemake.params, snakemake.output  # noqa: F821
+params, inputs, output = snakemake.params, snakemake.input, snakemake.output  # noqa: F821
 site = Path(output.index).parent  # <results>/site/index.html
-report = build_site(site.parent, Path(params.raw), site,
-                    gate=load_gate(params.raw, snakemake.input.privacy))  # noqa: F821
+report = build_site(site.parent, Path(params.raw), site, index=Path(inputs.index),
+                    gate=load_gate(params.raw, inputs.privacy))
 log.info("site: %d files written, %d unchanged, %d removed", len(report.written),
          len(report.unchanged), len(report.removed))
 for motion_id, error in report.failed:

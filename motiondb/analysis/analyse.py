@@ -21,7 +21,7 @@ import pyarrow.compute as pc
 from motiondb.analysis import mechanics
 from motiondb.body.calibration import subject_model
 from motiondb.body.kinematics import Kinematics, build
-from motiondb.body.model import ROOT_JOINTS, BodyModel
+from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, BodyModel
 from motiondb.db import tables
 from motiondb.formats.mmm import MMMMotion
 from motiondb.raw.dataset import load_object, load_subject
@@ -230,7 +230,7 @@ def mmm_configurations(motion: MMMMotion, kin: Kinematics) -> np.ndarray:
         raise ValueError(f"motion {motion.name}: pose and joint sensors differ in length")
     q = np.zeros((n, kin.nq))
     q[:, :3] = motion.root_position_m
-    q[:, 3:6] = motion.root_rpy_rad[:, ::-1]  # file: roll, pitch, yaw; q: yaw, pitch, roll
+    q[:, ROOT_RPY] = motion.root_rpy_rad
     index = {name: i for i, name in enumerate(kin.coordinate_names)}
     for j, name in enumerate(motion.joint_names):
         q[:, index[name]] = motion.joint_angles_rad[:, j]

@@ -24,6 +24,9 @@ DEFAULT_MODEL = MODEL_DIR / "mmm.yaml"
 ROOT_JOINTS = ("root_x", "root_y", "root_z", "root_yaw", "root_pitch", "root_roll")
 """Root coordinates in configuration order: position (m), then yaw, pitch, roll (rad) such that
 R = Rz(yaw)·Ry(pitch)·Rx(roll) (MMM's RootRotation stores (roll, pitch, yaw))."""
+ROOT_RPY = tuple(ROOT_JOINTS.index(f"root_{a}") for a in ("roll", "pitch", "yaw"))
+"""Columns of a configuration holding (roll, pitch, yaw), the order of MMM's RootRotation (and
+of every ``*_rpy_rad`` array): ``rpy = q[:, ROOT_RPY]`` and ``q[:, ROOT_RPY] = rpy``."""
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 _ROTATION_TOLERANCE = 1e-5

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from motiondb.body.kinematics import build
-from motiondb.body.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, load_marker_sets, load_model, scale
 from motiondb.errors import InputError
 from motiondb.formats import c3d
 from motiondb.formats.mmm import MMMMotion, read_mmm, write_mmm
@@ -86,7 +86,7 @@ def _run(args: argparse.Namespace) -> int:
         times = np.arange(len(fit.q)) / rate
         write_mmm(args.out, [MMMMotion.create(
             args.file.stem, times_s=times, root_position_m=fit.q[:, :3],
-            root_rpy_rad=fit.q[:, [5, 4, 3]],
+            root_rpy_rad=fit.q[:, ROOT_RPY],
             joint_names=tuple(kin.coordinate_names[i] for i in joints),
             joint_angles_rad=fit.q[:, joints], marker_names=markers.labels, markers_m=columns,
             model_path="mmm.xml", height_m=args.height, mass_kg=args.mass)])

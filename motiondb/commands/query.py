@@ -1,5 +1,5 @@
 """`motiondb query "…"`: search motions by tags and facets (see motiondb.db.query for the
-language)."""
+language, motiondb.db.search for running it)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from pathlib import Path
 import pandas as pd
 
 from motiondb.db import index
-from motiondb.db.query import compile_query, search
+from motiondb.db.query import compile_query
+from motiondb.db.search import search
 from motiondb.errors import InputError
 from motiondb.taxonomy import load_tree
 

@@ -9,11 +9,13 @@ tree. It holds
 - ``tree_nodes`` (node_key = position in depth-first order, node_id, label, parent_id, path,
   depth, description, synonyms, kit_id, last_key: the node's subtree is the keys
   ``node_key..last_key``) and ``tree_closure(ancestor, descendant, depth)``;
-- the search tables the query compiler (:mod:`motiondb.db.query`) reads: ``search_motions`` (one
-  row per motion: ``motion_key``, its rank by id, and the other motion facets),
+- the search tables the query compiler (:mod:`motiondb.db.query`) compiles to and
+  :mod:`motiondb.db.search` runs on: ``search_motions`` (one row per motion: ``motion_key``,
+  its rank by id, and the other motion facets, among them ``fit_error_m``, the one definition
+  of a motion's fit error, which the site reads too: :func:`fit_errors`),
   ``search_subjects`` and ``search_objects`` (subject and object facets by ``motion_key``; the
   text facets' columns hold their values folded by :func:`motiondb.db.query.fold`),
-  ``search_pages`` (a row per page of :data:`~motiondb.db.query.PAGE_BITS` motion keys, with
+  ``search_pages`` (a row per page of :data:`~motiondb.db.pages.PAGE_BITS` motion keys, with
   ``BIT`` strings of a bit per motion: ``all_bits`` set for every motion, ``no_bits`` for none,
   ``has_video``, ``has_force``, ``has_imu``, and ``tag_<n>`` for the motions tagged with the
   tree's node ``n`` or a node below it) and ``search_rows`` (the ``motions`` rows by
@@ -63,7 +65,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from duckdb.sqltypes import VARCHAR
 
-from motiondb.db.query import FACETS, PAGE_BITS, fold
+from motiondb.db.pages import PAGE_BITS, bits_sql, page_sql
+from motiondb.db.query import FACETS, fold
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError
 from motiondb.taxonomy import Node, TaxonomyError, Tree
@@ -77,6 +80,7 @@ __all__ = [
     "connect",
     "contents",
     "digest",
+    "fit_errors",
     "has_facets",
     "index_tree",
     "is_viewed",
@@ -299,6 +303,12 @@ def has_facets(con: duckdb.DuckDBPyConnection) -> bool:
     """Whether the database has subject, object and motion data (False for annotations only)."""
     row = con.execute("SELECT value FROM index_info WHERE key = 'facets'").fetchone()
     return row is not None and row[0] == "true"
+
+
+def fit_errors(con: duckdb.DuckDBPyConnection) -> dict[str, float | None]:
+    """Each motion's fit error (m), the query facet ``error``: the largest mean marker error
+    over its subjects (``fit_summary.mean_error_m``), None when one is unknown or unfitted."""
+    return dict(con.execute("SELECT motion_id, fit_error_m FROM search_motions").fetchall())
 
 
 def load_annotations(
@@ -609,8 +619,7 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
         LEFT JOIN fit AS f ON f.motion_id = mo.motion_id
         ORDER BY mo.motion_key
     """)
-    page = f"(m.motion_key // {PAGE_BITS})::INTEGER"
-    bits = f"bitstring_agg((m.motion_key % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1})"
+    page, bits = page_sql("m.motion_key"), bits_sql("m.motion_key")
     con.execute(f"""
         CREATE TEMP TABLE _tag_pages AS
         SELECT c.node_key, {page} AS page, {bits} AS bits

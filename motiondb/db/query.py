@@ -86,10 +86,9 @@ forbidden characters as U+FFFD). Every failure of a query, whether in parsing, r
 evaluating it against the index, is a QueryError.
 
 Compilation. :func:`compile_query` turns a query into one parameterised DuckDB statement over
-the index's search tables (:mod:`motiondb.db.index`). Motions are numbered by ``motion_key`` (their
-rank by id) and cut into pages of :data:`PAGE_BITS`: ``search_pages`` has a row per page, and a
-set of motions is a bitmap per page, a DuckDB ``BIT`` string whose bit ``k % PAGE_BITS`` on page
-``k // PAGE_BITS`` stands for motion ``k``. A tag is the page's column ``tag_<n>`` for the node
+the index's search tables (built by :mod:`motiondb.db.index`; :mod:`motiondb.db.search` runs
+the statement). Sets of motions are bitmap pages (:mod:`motiondb.db.pages`): ``search_pages``
+has a row per page of motion keys. A tag is the page's column ``tag_<n>`` for the node
 at position ``n`` of the tree (the motions tagged with the node or a node below it, computed
 when the index is built), ``has:`` its column ``has_<value>``; the other facets are aggregated
 from their search table, one joined subquery per table with a column
@@ -99,10 +98,8 @@ search_pages u ... ORDER BY u.page`` is exactly the set algebra above, a page at
 of AND and OR are flattened, their repeated operands dropped and the rest combined as a
 balanced tree, and ``NOT NOT x`` is ``x``, so the SQL expression nests about
 ``MAX_DEPTH * (2 + log2(terms))`` levels at most, well within DuckDB's limit of 1000.
-:func:`motion_ids` and :func:`search` expand the bits into motion keys and fetch only the
-matching rows. Every value from the query is a bound ``?`` parameter; only the tree's own
-structure (which column a node's bitmap is in) and constants of the index layout shape the SQL
-text.
+Every value from the query is a bound ``?`` parameter; only the tree's own structure (which
+column a node's bitmap is in) and constants of the index layout shape the SQL text.
 """
 
 from __future__ import annotations
@@ -111,20 +108,12 @@ import difflib
 import re
 import unicodedata
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-import numpy as np
-import pyarrow as pa
-
+from motiondb.db.pages import bits_sql, page_sql
 from motiondb.errors import InputError
 from motiondb.taxonomy import TaxonomyError, Tree
-
-if TYPE_CHECKING:
-    import duckdb
-    import pandas as pd
 
 __all__ = [
     "FACETS",
@@ -142,15 +131,9 @@ __all__ = [
     "Token",
     "compile_query",
     "fold",
-    "matching_keys",
-    "motion_ids",
     "parse",
-    "search",
     "tokenize",
 ]
-
-PAGE_BITS = 16384
-"""Motions per page of the search bitmaps (2 KiB ``BIT`` strings, stored inline by DuckDB)."""
 
 MAX_QUERY_LENGTH = 100_000
 """Longest query, in characters."""
@@ -615,8 +598,9 @@ class CompiledQuery:
     """Parameterised SQL of a query's matches as bitmap pages, its parameters and parse tree.
 
     The statement yields ``(page, bits)`` for every page of ``search_pages`` in order: bit ``i``
-    of ``bits`` (a ``BIT`` string of :data:`PAGE_BITS`) is set when the motion with
-    ``motion_key = page * PAGE_BITS + i`` matches. ``query`` is the text it was compiled from.
+    of ``bits`` (a ``BIT`` string of :data:`~motiondb.db.pages.PAGE_BITS`) is set when the
+    motion with ``motion_key = page * PAGE_BITS + i`` matches. ``query`` is the text it was
+    compiled from.
     """
 
     sql: str
@@ -687,12 +671,12 @@ class _Terms:
         for scope, predicates in self.predicates.items():
             table, alias = _SCOPES[scope]
             key = f"{alias}.motion_key"
-            bits = f"bitstring_agg(({key} % {PAGE_BITS})::INTEGER, 0, {PAGE_BITS - 1})"
             columns = ", ".join(
-                f"{bits} FILTER (WHERE {where}) AS b{n}" for n, (where, _) in enumerate(predicates)
+                f"{bits_sql(key)} FILTER (WHERE {where}) AS b{n}"
+                for n, (where, _) in enumerate(predicates)
             )
             sql.append(
-                f"\nLEFT JOIN (SELECT {key} // {PAGE_BITS} AS page, {columns} "
+                f"\nLEFT JOIN (SELECT {page_sql(key)} AS page, {columns} "
                 f"FROM {table} AS {alias} GROUP BY page) AS f_{scope} ON f_{scope}.page = u.page"
             )
             params.extend(value for _, values in predicates for value in values)
@@ -733,89 +717,3 @@ def _predicate(spec: FacetSpec, operator: str, values: tuple[Any, ...]) -> tuple
             return f"{column} BETWEEN ?::DOUBLE AND ?::DOUBLE", list(values)
         return f"{column} {operator} ?::DOUBLE", list(values)
     return " OR ".join(f"{alias}.{c} = ?" for c in spec.columns), list(values) * len(spec.columns)
-
-
-# --- running ------------------------------------------------------------------------------------
-
-
-_HITS = "_motiondb_hits"
-"""Name under which the matching motion keys are registered on the connection."""
-
-
-@contextmanager
-def _evaluating(query: str) -> Iterator[None]:
-    """A DuckDB error in the block as a QueryError marking the whole query (not a traceback)."""
-    import duckdb
-
-    try:
-        yield
-    except duckdb.InterruptException:
-        raise
-    except duckdb.Error as exc:
-        first = (str(exc).splitlines() or [type(exc).__name__])[0]
-        raise QueryError(
-            query, 0, f"the index could not evaluate the query: {first}", length=len(query)
-        ) from exc
-
-
-def matching_keys(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> np.ndarray:
-    """The ``motion_key`` values (ascending, int32) of the motions a compiled query matches."""
-    with _evaluating(compiled.query):
-        rows = con.execute(compiled.sql, compiled.params).fetchall()
-    if not rows:
-        return np.zeros(0, np.int32)
-    flags = np.frombuffer("".join(bits for _, bits in rows).encode("ascii"), np.uint8)
-    row, bit = np.divmod(np.flatnonzero(flags == ord("1")), PAGE_BITS)
-    pages = np.array([page for page, _ in rows], np.int64)
-    return (pages[row] * PAGE_BITS + bit).astype(np.int32)
-
-
-@contextmanager
-def _registered(con: duckdb.DuckDBPyConnection, keys: np.ndarray) -> Iterator[None]:
-    """The keys as the table ``_motiondb_hits(motion_key)`` on ``con`` while in the block."""
-    con.register(_HITS, pa.table({"motion_key": pa.array(keys, pa.int32())}))
-    try:
-        yield
-    finally:
-        con.unregister(_HITS)
-
-
-def motion_ids(
-    con: duckdb.DuckDBPyConnection, query: str, tree: Tree, *, facets: bool = True
-) -> list[str]:
-    """Ids of the motions matching ``query`` (sorted), on an open index connection."""
-    keys = matching_keys(con, compile_query(query, tree, facets=facets))
-    with _evaluating(query), _registered(con, keys):
-        hits = con.sql(
-            f"SELECT m.motion_key, m.motion_id FROM search_motions AS m SEMI JOIN {_HITS} AS h "
-            "ON h.motion_key = m.motion_key"
-        ).to_arrow_table()
-    found, ids = hits.column("motion_key").to_numpy(), hits.column("motion_id")
-    if np.any(found[1:] < found[:-1]):  # a join keeps no order; sorting here beats ORDER BY
-        ids = ids.take(np.argsort(found, kind="stable"))
-    return ids.to_pylist()
-
-
-def search(
-    db: str | Path | duckdb.DuckDBPyConnection, query: str, *, tree: Tree | None = None
-) -> pd.DataFrame:
-    """Rows of the ``motions`` table matching ``query``, sorted by id, with a ``tags`` column.
-
-    ``db`` is an index file (opened read-only) or an open connection to one (or to the
-    in-memory database of :func:`motiondb.db.index.annotations_database`). ``tags`` lists the full
-    paths of each motion's own tags. The tree defaults to the one stored in the index.
-    """
-    from motiondb.db import index
-
-    if isinstance(db, str | Path):
-        with index.connect(db) as con:
-            return search(con, query, tree=tree)
-    with _evaluating(query):
-        tree = tree if tree is not None else index.index_tree(db)
-        facets = index.has_facets(db)
-    keys = matching_keys(db, compile_query(query, tree, facets=facets))
-    with _evaluating(query), _registered(db, keys):
-        return db.sql(
-            f"SELECT r.* EXCLUDE (motion_key) FROM search_rows AS r SEMI JOIN {_HITS} AS h "
-            "ON h.motion_key = r.motion_key ORDER BY r.motion_key"
-        ).df()

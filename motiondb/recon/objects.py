@@ -20,6 +20,7 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation, Slerp
 
 from motiondb.body.chain import Chain, lm_solve
+from motiondb.body.model import ROOT_RPY
 from motiondb.errors import MotionDBError
 from motiondb.recon.ik import rigid_fit
 
@@ -159,7 +160,7 @@ def fit_object(
             distance = np.linalg.norm(chain.positions(q_all[k]) - markers[k], axis=1)[visible]
             error[k], worst[k] = distance.mean(), distance.max()
     return ObjectFit(
-        object_id, q_all[:, :3], q_all[:, [5, 4, 3]], error, worst, used, tuple(status)
+        object_id, q_all[:, :3], q_all[:, ROOT_RPY], error, worst, used, tuple(status)
     )
 
 

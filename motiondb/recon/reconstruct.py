@@ -14,7 +14,7 @@ import pyarrow as pa
 from motiondb.body import markersets
 from motiondb.body.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.body.kinematics import Kinematics, build
-from motiondb.body.model import ROOT_JOINTS, MarkerSet, load_model, scale
+from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, MarkerSet, load_model, scale
 from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.formats.mmm import MMMMotion, SensorStream
@@ -328,7 +328,7 @@ def mmm_motions(
                 result.subject_id,
                 times_s=result.times,
                 root_position_m=q[:, :3],
-                root_rpy_rad=q[:, [5, 4, 3]],
+                root_rpy_rad=q[:, ROOT_RPY],
                 joint_names=tuple(kin.coordinate_names[i] for i in joints),
                 joint_angles_rad=q[:, joints],
                 marker_names=names,

@@ -64,12 +64,12 @@ from motiondb.db.tables import TABLES
 from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
+from motiondb.jsdata import as_script
 from motiondb.privacy import Gate, load_gate, require_clean
 from motiondb.raw.dataset import load_dataset_info, published_source
 from motiondb.recon.reconstruct import MODEL_FILE, OBJECT_FILE
 from motiondb.release import docs
 from motiondb.resources import TAXONOMY_DIR
-from motiondb.web.records import as_script
 
 RELEASE_FORMAT = 1
 RELEASE_SCRIPT_GLOBAL = "MOTIONDB_RELEASE"  # the variable release.js sets (site/static/release.js)

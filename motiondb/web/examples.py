@@ -1,17 +1,15 @@
-"""Example DuckDB SQL queries against the published tables, run when the site is built.
+"""Example DuckDB SQL queries against the published tables, run on the index when the site is built.
 
-Each table ``results/tables/<name>.parquet`` is a view ``<name>``; every example orders its rows
-so that the captured results are deterministic.
+The index (:mod:`motiondb.db.index`) holds every published table under its own name, as a reader
+of ``results/index/motiondb.duckdb`` sees it; every example orders its rows so that the captured
+results are deterministic.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import duckdb
-
-from motiondb.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -110,31 +108,20 @@ def _cell(value: object) -> str:
 
 
 def run_sql_examples(
-    tables_dir: Path, examples: tuple[SqlExample, ...] = SQL_EXAMPLES
+    con: duckdb.DuckDBPyConnection, examples: tuple[SqlExample, ...] = SQL_EXAMPLES
 ) -> list[dict]:
-    """Run every example against the Parquet tables in ``tables_dir``; results as strings.
+    """Run every example on an open index connection; results as strings.
 
     An example that fails (e.g. a table is missing) is reported with its error instead of rows.
     """
-    connection = duckdb.connect(":memory:")
-    try:
-        for path in sorted(Path(tables_dir).glob("*.parquet")):
-            quoted = str(path).replace("'", "''")
-            connection.execute(
-                f'CREATE VIEW "{path.stem}" AS SELECT * FROM read_parquet(\'{quoted}\')'
-            )
-        out = []
-        for example in examples:
-            try:
-                cursor = connection.execute(example.sql)
-                columns = [d[0] for d in cursor.description]
-                rows = [[_cell(v) for v in row] for row in cursor.fetchall()]
-                out.append({"example": example, "columns": columns, "rows": rows, "error": None})
-            except duckdb.Error as exc:
-                error = str(exc).splitlines()[0]
-                out.append({"example": example, "columns": [], "rows": [], "error": error})
-        return out
-    except duckdb.Error as exc:
-        raise InputError(tables_dir, f"cannot open the tables in DuckDB: {exc}") from None
-    finally:
-        connection.close()
+    out = []
+    for example in examples:
+        try:
+            cursor = con.execute(example.sql)
+            columns = [d[0] for d in cursor.description]
+            rows = [[_cell(v) for v in row] for row in cursor.fetchall()]
+            out.append({"example": example, "columns": columns, "rows": rows, "error": None})
+        except duckdb.Error as exc:
+            error = str(exc).splitlines()[0]
+            out.append({"example": example, "columns": [], "rows": [], "error": error})
+    return out

@@ -1,5 +1,7 @@
 """What the website shows, read from the published tables: motions, subjects, objects, tags.
 
+Each motion's fit error is the index's (:func:`motiondb.db.index.fit_errors`), passed in.
+
 Only published tables are read (``results/tables/*.parquet``), so private subject fields never
 reach the site; files are filtered to ``visibility == public``. Everything is sorted so that the
 same tables give the same pages byte for byte.
@@ -7,7 +9,6 @@ same tables give the same pages byte for byte.
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
@@ -93,10 +94,12 @@ def public_files(catalog: Catalog) -> list[dict]:
     return files
 
 
-def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
+def motion_records(
+    catalog: Catalog, tree: Tree, fit_errors: Mapping[str, float | None]
+) -> list[dict]:
     """One record per motion (sorted by id) with its subjects, objects, tags, fit, files and
-    ``fit_error_m``: the largest mean marker error over its subjects (None when any is unknown),
-    the definition of the query language's ``error`` facet."""
+    ``fit_error_m``, from ``fit_errors`` by motion id (the index's, the query facet ``error``:
+    :func:`motiondb.db.index.fit_errors`)."""
     order = {node.id: n for n, node in enumerate(tree.nodes)}
     subjects = _group(catalog.table("motion_subjects"), "motion_id")
     objects = _group(catalog.table("motion_objects"), "motion_id")
@@ -111,18 +114,15 @@ def motion_records(catalog: Catalog, tree: Tree) -> list[dict]:
             {t["node_id"] for t in tags.get(motion_id, []) if t["node_id"] in order},
             key=order.__getitem__,
         )
-        fit = sorted(fits.get(motion_id, []), key=lambda f: f["subject_id"])
-        errors = [f["mean_error_m"] for f in fit if f["mean_error_m"] is not None]
-        complete = bool(fit) and len(errors) == len(fit)
         records.append(
             {
                 **motion,
                 "subjects": sorted(s["subject_id"] for s in subjects.get(motion_id, [])),
                 "objects": sorted(o["object_id"] for o in objects.get(motion_id, [])),
                 "tags": node_ids,
-                "fit": fit,
+                "fit": sorted(fits.get(motion_id, []), key=lambda f: f["subject_id"]),
                 "stages": sorted(stages.get(motion_id, []), key=lambda s: STAGES.index(s["stage"])),
-                "fit_error_m": max(errors) if complete else None,
+                "fit_error_m": fit_errors[motion_id],
                 "files": sorted(files.get(motion_id, []), key=lambda f: f["path"]),
             }
         )
@@ -160,9 +160,9 @@ def search_index(records: Sequence[Mapping], tree: Tree, catalog: Catalog) -> di
     ``nodes``: ``[id, label, parent index or -1, synonyms]`` in tree order; ``motions``: per
     motion its id, comment, date, duration ``d`` (s), subject and object ids, tag node indices,
     flags (video, force, IMU), number of subjects, institution and project ids, fit error ``e``
-    (m; the largest mean marker error over its subjects, as the query facet ``error``) and
-    status; ``subjects``: id -> [sex, age (years), height (m), mass (kg)]; ``objects``: id ->
-    label; ``institutions`` and ``projects``: id -> name.
+    (m; the record's ``fit_error_m``, as the query facet ``error``) and status; ``subjects``:
+    id -> [sex, age (years), height (m), mass (kg)]; ``objects``: id -> label; ``institutions``
+    and ``projects``: id -> name.
     """
     position = {node.id: n for n, node in enumerate(tree.nodes)}
     nodes = [
@@ -201,12 +201,3 @@ def search_index(records: Sequence[Mapping], tree: Tree, catalog: Catalog) -> di
         "projects": {p["project_id"]: p["name"] for p in catalog.table("projects")},
     }
 
-
-def as_script(variable: str, payload: object) -> str:
-    """A JavaScript file assigning ``payload`` (as JSON) to ``window[variable]``.
-
-    ``<`` is escaped so the text is also safe inside an inline ``<script>``; keys are sorted.
-    """
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
-    text = text.replace("<", "\\u003c").replace("\u2028", "\\u2028").replace("\u2029", "\\u2029")
-    return f"window.{variable} = {text};\n"

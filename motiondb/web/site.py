@@ -1,4 +1,5 @@
-"""The static website: Jinja2 templates from ``site/`` rendered from the published tables.
+"""The static website: Jinja2 templates from ``site/`` rendered from the published tables and the
+index built from them (its tree, each motion's fit error, the example queries' results).
 
 :func:`build_site` writes a self-contained folder (pages, per-motion player data as JavaScript
 files that assign globals, the search index, the vendored three.js, copies of every public file)
@@ -20,20 +21,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
 
+import duckdb
 import jinja2
 import numpy as np
 
+from motiondb.db.index import connect, fit_errors, index_tree
+from motiondb.db.query import QueryError
+from motiondb.db.search import motion_ids
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
+from motiondb.jsdata import as_script
 from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
 from motiondb.raw.dataset import load_dataset_info, published_source
 from motiondb.resources import PROJECT_ROOT
-from motiondb.taxonomy import Tree, load_tree
 from motiondb.web.examples import run_sql_examples
 from motiondb.web.player import player_payload, read_columns
 from motiondb.web.plots import Series, line_chart
 from motiondb.web.records import (
-    as_script,
     describe,
     load_catalog,
     motion_records,
@@ -300,24 +304,17 @@ TAG_QUERY_EXAMPLES = (
 )
 
 
-def tag_query_examples(tables_dir: Path, tree: Tree) -> list[dict]:
-    """The example queries run with :mod:`motiondb.db.query` on an index built from the tables
-    in a temporary folder (the query language's own evaluator)."""
-    from motiondb.db import index, query
-
-    tables = {p.stem: p for p in sorted(Path(tables_dir).glob("*.parquet"))}
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "index.duckdb"
-        index.build_index(tables, tree, path)
-        out = []
-        with index.connect(path) as con:
-            for text in TAG_QUERY_EXAMPLES:
-                try:
-                    out.append({"query": text, "motions": query.motion_ids(con, text, tree),
-                                "error": None})
-                except query.QueryError as exc:
-                    out.append({"query": text, "motions": [], "error": exc.short})
-        return out
+def tag_query_examples(con: duckdb.DuckDBPyConnection) -> list[dict]:
+    """The example queries run on an open index connection by :mod:`motiondb.db.search` (the
+    query language's own evaluator)."""
+    tree = index_tree(con)
+    out = []
+    for text in TAG_QUERY_EXAMPLES:
+        try:
+            out.append({"query": text, "motions": motion_ids(con, text, tree), "error": None})
+        except QueryError as exc:
+            out.append({"query": text, "motions": [], "error": exc.short})
+    return out
 
 
 @dataclass(frozen=True)
@@ -335,7 +332,7 @@ def build_site(
     raw_root: Path,
     out: Path,
     *,
-    tree: Tree | None = None,
+    index: Path,
     three_js: Path = THREE_JS,
     templates: Path = SITE_DIR / "templates",
     static: Path = SITE_DIR / "static",
@@ -343,8 +340,9 @@ def build_site(
     tag_queries: bool = True,
     gate: Gate | None = None,
 ) -> BuildReport:
-    """Build the website from ``results_root`` (tables and per-motion results) into
-    ``out``; ``raw_root`` is the raw dataset (its description and public raw files).
+    """Build the website from ``results_root`` (tables and per-motion results) and the
+    ``index`` built from its tables into ``out``; ``raw_root`` is the raw dataset (its
+    description and public raw files). The index is read, never written.
 
     A motion whose page cannot be built is logged and listed in the report; the rest of the
     site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
@@ -352,13 +350,19 @@ def build_site(
     (default: the private values of the raw dataset's subjects); a finding stops the build.
     """
     results_root, raw_root, out = Path(results_root), Path(raw_root), Path(out)
-    tree = tree or load_tree()
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
     catalog = load_catalog(results_root / "tables",
                            optional=(*ANALYSIS_TABLES, "videos", "motion_stages"))
+    with connect(index) as con:
+        tree = index_tree(con)
+        errors = fit_errors(con)
+        sql = run_sql_examples(con)
+        tags = tag_query_examples(con) if tag_queries else []
+    if set(errors) != {m["motion_id"] for m in catalog.table("motions")}:
+        raise InputError(index, "the index holds other motions than the tables: rebuild it")
     info = load_dataset_info(raw_root)
-    records = motion_records(catalog, tree)
+    records = motion_records(catalog, tree, errors)
     counts = tag_counts(records, tree)
     env = environment(templates)
     writer = SiteWriter(out, gate if gate is not None else Gate(private_values(raw_root)))
@@ -458,9 +462,7 @@ def build_site(
          counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
     page("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
          counts={k: sum(k in r["objects"] for r in records) for k in objects})
-    page("queries.html", "queries.html",
-         sql=run_sql_examples(results_root / "tables"),
-         tags=tag_query_examples(results_root / "tables", tree) if tag_queries else [])
+    page("queries.html", "queries.html", sql=sql, tags=tags)
     page("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]
     motion_nodes = [nodes[i] for i in tree.descendants("motion")] if "motion" in tree else []

@@ -6,8 +6,8 @@ the published Parquet tables, builds the index from them with :func:`motiondb.db
 (timed: wall-clock seconds), then times a 5-term boolean query with subtree terms ``--runs``
 times on a read-only connection, each run (parse, resolve, compile, execute, fetch) as
 
-- ``motion_ids``: :func:`motiondb.db.query.motion_ids`, the sorted id strings of all matches;
-- ``matching set``: :func:`motiondb.db.query.matching_keys`, the matches as motion keys only;
+- ``motion_ids``: :func:`motiondb.db.search.motion_ids`, the sorted id strings of all matches;
+- ``matching set``: :func:`motiondb.db.search.matching_keys`, the matches as motion keys only;
 - the same two with the previous SQL shape as the baseline: ``tag_bits_<w>`` UBIGINT columns
   (bit ``k % 64`` of column ``k // 64`` for node ``k`` and its ancestors) in one row per motion,
   tested row by row (``SELECT motion_id ... WHERE (tag_bits_1 & ?) <> 0 AND ... ORDER BY
@@ -41,10 +41,9 @@ from motiondb.db.query import (
     Or,
     Tag,
     compile_query,
-    matching_keys,
-    motion_ids,
     parse,
 )
+from motiondb.db.search import matching_keys, motion_ids
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import Tree, load_tree
 

@@ -2,9 +2,11 @@
 
 Writes deterministic synthetic tables (``--motions`` motions, default 10,000, over 60 subjects
 and 6 objects, 2–6 random tags from the motion description tree, a C3D and a video row in the
-files table, one fit per subject) and a dataset description, then times :func:`build_site`:
-a cold build into an empty folder, a rebuild with nothing changed, and a rebuild after one
-motion's comment changed (files rewritten are counted). The synthetic motions have no
+files table, one fit per subject) and a dataset description, builds the index from them
+(:func:`~motiondb.db.index.build_index`, the index rule's work, timed on its own line), then
+times :func:`build_site`: a cold build into an empty folder, a rebuild with nothing changed, and
+a rebuild after one motion's comment changed and the index was rebuilt (files rewritten are
+counted). The synthetic motions have no
 per-frame data, so no plots, player data or file copies are made: those cost per motion what
 they cost on the sample (see the sample's site rule benchmark, results/benchmarks/site.tsv).
 Target: a cold build under 2 minutes.
@@ -23,6 +25,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from motiondb.db import tables
+from motiondb.db.index import build_index
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 from motiondb.web.site import build_site
@@ -115,6 +118,11 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
         "projects": [{"id": "p", "name": "Project", "institution": "lab"}]}))
 
 
+def _index(root: Path, out: Path) -> None:
+    """The index of the tables below ``root/tables`` (what the workflow's index rule builds)."""
+    build_index({p.stem: p for p in sorted((root / "tables").glob("*.parquet"))}, load_tree(), out)
+
+
 def _size(folder: Path) -> tuple[int, int]:
     files = [p for p in folder.rglob("*") if p.is_file()]
     return len(files), sum(p.stat().st_size for p in files)
@@ -130,17 +138,22 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     with tempfile.TemporaryDirectory(prefix="bench-site-") as tmp:
         root = Path(tmp)
         write_synthetic(root, args.motions)
-        site = root / "site"
+        site, index = root / "site", root / "index" / "motiondb.duckdb"
         lines = ["| build | seconds | CPU seconds | files written | files | size (MB) |",
                  "|---|--:|--:|--:|--:|--:|"]
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site)
+        _index(root, index)
+        lines.append(f"| index (not the site's) | {time.perf_counter() - began:.1f} | "
+                     f"{time.process_time() - cpu:.1f} | 1 | 1 | "
+                     f"{index.stat().st_size / 1e6:.1f} |")
+        began, cpu = time.perf_counter(), time.process_time()
+        report = build_site(root, root / "raw", site, index=index)
         cold = time.perf_counter() - began
         count, size = _size(site)
         lines.append(f"| cold | {cold:.1f} | {time.process_time() - cpu:.1f} | "
                      f"{len(report.written)} | {count} | {size / 1e6:.1f} |")
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site)
+        report = build_site(root, root / "raw", site, index=index)
         lines.append(f"| nothing changed | {time.perf_counter() - began:.1f} | "
                      f"{time.process_time() - cpu:.1f} | {len(report.written)} | {count} | "
                      f"{size / 1e6:.1f} |")
@@ -150,8 +163,9 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         columns = {f.name: [row[f.name] for row in table] for f in motions}
         tables.write_table(str(root / "tables" / "motions.parquet"),
                            tables.to_arrow("motions", columns))
+        _index(root, index)
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site)
+        report = build_site(root, root / "raw", site, index=index)
         lines.append(f"| one motion changed | {time.perf_counter() - began:.1f} | "
                      f"{time.process_time() - cpu:.1f} | "
                      f"{len(report.written)} ({', '.join(sorted(report.written))}) | {count} | "

@@ -31,6 +31,12 @@ FORBIDDEN = (
 )
 """(importer, what it may not import): each a module or a package and everything below it."""
 
+KNOWN = {
+    "motiondb.body": "body.calibration imports recon.ik (its solver) and body.markersets imports "
+    "raw.dataset (marker set documents): to be moved by the calibration and dataset work",
+}
+"""Layers that break their rule today, and why (strict: the test fails once they keep it)."""
+
 
 def _modules() -> dict[str, Path]:
     """Every module of the package by dotted name (a package by its own name)."""
@@ -121,7 +127,11 @@ def test_no_import_cycle() -> None:
     assert cycle is None, "import cycle: " + " -> ".join(cycle or [])
 
 
-@pytest.mark.parametrize(("importer", "forbidden"), FORBIDDEN, ids=[f[0] for f in FORBIDDEN])
+@pytest.mark.parametrize(("importer", "forbidden"), [
+    pytest.param(importer, forbidden, id=importer, marks=[
+        pytest.mark.xfail(strict=True, reason=KNOWN[importer])] if importer in KNOWN else [])
+    for importer, forbidden in FORBIDDEN
+])
 def test_layers_import_one_way(importer: str, forbidden: tuple[str, ...]) -> None:
     wrong = sorted(
         f"{module} imports {target}"

@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from motiondb.db import index, tables
-from motiondb.db.query import motion_ids, search
+from motiondb.db.search import motion_ids, search
 from motiondb.errors import InputError
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 
@@ -253,7 +253,7 @@ def test_opens_read_only_in_two_processes_at_once(built: Path, tmp_path: Path) -
         import sys, time
         from pathlib import Path
         from motiondb.db import index
-        from motiondb.db.query import motion_ids
+        from motiondb.db.search import motion_ids
         con = index.connect(sys.argv[1])
         Path(sys.argv[2]).touch()
         deadline = time.monotonic() + 60
@@ -405,7 +405,7 @@ READER = """
 import sys
 from pathlib import Path
 from motiondb.db import index
-from motiondb.db.query import motion_ids
+from motiondb.db.search import motion_ids
 db, log, stop = sys.argv[1:]
 with open(log, "a") as out:
     while not Path(stop).exists():

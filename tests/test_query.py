@@ -12,8 +12,8 @@ import pytest
 
 from motiondb.cli import main
 from motiondb.db import index
+from motiondb.db.pages import PAGE_BITS
 from motiondb.db.query import (
-    PAGE_BITS,
     And,
     Facet,
     Not,
@@ -22,11 +22,10 @@ from motiondb.db.query import (
     Tag,
     compile_query,
     fold,
-    matching_keys,
-    motion_ids,
     parse,
     tokenize,
 )
+from motiondb.db.search import matching_keys, motion_ids
 from motiondb.taxonomy import load_tree
 
 KIT_CSV = "taxonomy/kitml_motion_tags.csv"

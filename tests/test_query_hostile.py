@@ -20,7 +20,8 @@ from test_index import DATA, write_tables
 
 from motiondb.cli import main
 from motiondb.db import index
-from motiondb.db.query import MAX_DEPTH, MAX_FACETS, MAX_QUERY_LENGTH, QueryError, search
+from motiondb.db.query import MAX_DEPTH, MAX_FACETS, MAX_QUERY_LENGTH, QueryError
+from motiondb.db.search import search
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 

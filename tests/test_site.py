@@ -1,5 +1,5 @@
 """The static website built by the workflow from the bundled sample: escaping, privacy, links,
-the in-browser query evaluator against motiondb.db.query, player data, plots, incremental
+the in-browser query evaluator against motiondb.db.search, player data, plots, incremental
 rebuilds."""
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import yaml
 from motiondb.body.calibration import subject_model
 from motiondb.body.kinematics import build, segment_poses
 from motiondb.body.model import load_model, scale
-from motiondb.db import tables
+from motiondb.db import index, tables
+from motiondb.db.search import motion_ids
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 from motiondb.web.examples import run_sql_examples
@@ -137,7 +138,9 @@ def test_only_public_files_are_listed(workflow_results: Path, tmp_path: Path) ->
     hidden["visibility"] = "protected"
     columns = {name: [row[name] for row in files] for name in files[0]}
     tables.write_table(str(folder / "files.parquet"), tables.to_arrow("files", columns))
-    records = motion_records(load_catalog(folder, optional=("videos",)), load_tree())
+    with index.connect(workflow_results / "index" / "motiondb.duckdb") as con:
+        errors = index.fit_errors(con)
+    records = motion_records(load_catalog(folder, optional=("videos",)), load_tree(), errors)
     walk = next(r for r in records if r["motion_id"] == "walk_slow")
     listed = [f["path"] for f in walk["files"]]
     assert hidden["path"] not in listed
@@ -182,16 +185,10 @@ def _browser_results(site: Path, queries: tuple[str, ...]) -> list:
     return json.loads(run.stdout)
 
 
-def test_browser_queries_match_motiondb_query(site: Path, workflow_results: Path,
-                                              tmp_path: Path) -> None:
-    index = pytest.importorskip("motiondb.db.index")
-    query = pytest.importorskip("motiondb.db.query")
-    tree = load_tree()
-    tables_dir = workflow_results / "tables"
-    db = tmp_path / "index.duckdb"
-    index.build_index({p.stem: p for p in tables_dir.glob("*.parquet")}, tree, db)
-    with index.connect(db) as con:
-        expected = [sorted(query.motion_ids(con, q, tree)) for q in QUERIES]
+def test_browser_queries_match_motiondb_search(site: Path, workflow_results: Path) -> None:
+    with index.connect(workflow_results / "index" / "motiondb.duckdb") as con:
+        tree = index.index_tree(con)
+        expected = [motion_ids(con, q, tree) for q in QUERIES]
     assert _browser_results(site, QUERIES) == expected
     assert all(expected) and len({tuple(e) for e in expected}) > 10  # varied, non-empty
     bad = _browser_results(site, ("walk run", "medium", "height>tall", "(walk", "nosuchtag"))
@@ -261,7 +258,8 @@ def test_player_uses_the_calibrated_model(workflow_results: Path, tmp_path: Path
 
 
 def test_sql_examples_against_numpy(workflow_results: Path) -> None:
-    results = {r["example"].title: r for r in run_sql_examples(workflow_results / "tables")}
+    with index.connect(workflow_results / "index" / "motiondb.duckdb") as con:
+        results = {r["example"].title: r for r in run_sql_examples(con)}
     assert all(r["error"] is None for r in results.values())
     slow = results["Walking motions slower than 1 m/s"]
     rows = {(r[0], r[1]): float(r[2]) for r in slow["rows"]}
@@ -300,12 +298,13 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
                                                   tmp_path: Path) -> None:
     results = tmp_path / "results"
     results.mkdir()
-    for name in ("tables", "motions"):
+    for name in ("tables", "motions", "index"):
         shutil.copytree(workflow_results / name, results / name)
     raw = workflow_results / "sample"
     out = tmp_path / "site"
+    db = results / "index" / "motiondb.duckdb"
     shutil.copytree(workflow_results / "site", out, copy_function=shutil.copy2)
-    first = build_site(results, raw, out)
+    first = build_site(results, raw, out, index=db)
     # same inputs, same bytes: rebuilding over the workflow's site changes nothing
     assert first.written == () and first.removed == () and first.failed == ()
     before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
@@ -317,7 +316,8 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
     columns = {name: [row[name] for row in motions] for name in motions[0]}
     tables.write_table(str(results / "tables" / "motions.parquet"),
                        tables.to_arrow("motions", columns))
-    second = build_site(results, raw, out)
+    index.build_index({p.stem: p for p in (results / "tables").glob("*.parquet")}, load_tree(), db)
+    second = build_site(results, raw, out, index=db)
     changed = sorted(p.relative_to(out).as_posix() for p, t in before.items()
                      if p.stat().st_mtime_ns != t)
     assert changed == sorted(second.written)
@@ -338,7 +338,8 @@ def test_long_lists_are_split_into_linked_pages(workflow_results: Path, tmp_path
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("motiondb.web.site.PAGE_SIZE", 4)
     out = tmp_path / "site"
-    build_site(workflow_results, workflow_results / "sample", out, player=False,
+    build_site(workflow_results, workflow_results / "sample", out,
+               index=workflow_results / "index" / "motiondb.duckdb", player=False,
                tag_queries=False)
     motions = pq.read_table(workflow_results / "tables" / "motions.parquet").to_pylist()
     tags = pq.read_table(workflow_results / "tables" / "motion_tags.parquet").to_pylist()

@@ -1,5 +1,5 @@
 /* MotionDB tag query language, evaluated in the browser against the compact site index
- * (window.MOTIONDB_INDEX). The reference is the module docstring of motiondb/query.py: the same
+ * (window.MOTIONDB_INDEX). The reference is the module docstring of motiondb/db/query.py: the same
  * grammar (OR < AND < NOT, parentheses, quoted tags), the same tag resolution
  * (motiondb.taxonomy.Tree.resolve: full path, path suffix, label or synonym) and the same facets
  * (sex, age, height, mass, subjects, object, has, institution, project, duration, error) with

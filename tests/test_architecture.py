@@ -139,3 +139,18 @@ def test_layers_import_one_way(importer: str, forbidden: tuple[str, ...]) -> Non
         for target in targets if any(_within(target, f) for f in forbidden)
     )
     assert not wrong, wrong
+
+
+def test_the_site_builds_no_database() -> None:
+    """The site reads the index the index rule built: no module of web/ creates a database."""
+    makers = {"build_index", "annotations_database"}
+    found = []
+    for module, path in MODULES.items():
+        if not _within(module, "motiondb.web"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            name = node.attr if isinstance(node, ast.Attribute) else getattr(node, "id", None)
+            owner = getattr(getattr(node, "value", None), "id", None)
+            if name in makers or (owner == "duckdb" and name == "connect"):
+                found.append(f"{module}:{node.lineno}: {name}")
+    assert not found, found

@@ -6,6 +6,7 @@ import glob
 rule site:
     input:
         tables=[LAYOUT.table(name) for name in TABLES],
+        index=LAYOUT.index,
         per_motion=site_per_motion,
         metadata=metadata_files,
         templates=sorted(glob.glob("site/templates/*.html")),
@@ -13,7 +14,6 @@ rule site:
         three="site/node_modules/three/build/three.min.js",
         privacy=LAYOUT.report("privacy.json"),
         model=MODEL,
-        taxonomy=TAXONOMY,
     output:
         index=LAYOUT.site / "index.html",
     params:

@@ -27,7 +27,7 @@ from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
 from motiondb.raw.dataset import load_dataset_info, published_source
-from motiondb.resources import PROJECT_ROOT
+from motiondb.resources import PROJECT_ROOT, SITE_DIR
 from motiondb.taxonomy import Tree, load_tree
 from motiondb.web.examples import run_sql_examples
 from motiondb.web.player import player_payload, read_columns
@@ -44,8 +44,7 @@ from motiondb.web.records import (
 
 log = logging.getLogger(__name__)
 
-SITE_DIR = PROJECT_ROOT / "site"
-THREE_JS = SITE_DIR / "node_modules" / "three" / "build" / "three.min.js"
+THREE_JS = PROJECT_ROOT / "site" / "node_modules" / "three" / "build" / "three.min.js"
 PAGE_SIZE = 100  # motions per list page (motion list, tag, subject and object pages)
 T = TypeVar("T")
 ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")

@@ -764,8 +764,8 @@ def classify(
     """Read ``data`` as the file ``path`` with ``parse`` and render the ``inspect`` summary
     (JSON and text); returns ``outcome`` (of :data:`OUTCOMES`), ``site`` and ``message`` (the
     error, or the warnings of a loaded file joined by `` | ``)."""
-    from motiondb.commands.inspection import format_summary, inspect_summary
     from motiondb.errors import InputError
+    from motiondb.formats.c3d_summary import format_summary, inspect_summary
 
     try:
         recording = parse(data, path)
@@ -807,7 +807,7 @@ def _worker() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     import importlib
 
-    from motiondb.commands.inspection import marker_set_labels
+    from motiondb.formats.c3d_summary import marker_set_labels
 
     module, name = setup["reader"].split(":")
     parse = getattr(importlib.import_module(module), name)

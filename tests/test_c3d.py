@@ -16,7 +16,6 @@ import pytest
 
 from motiondb.body.model import load_marker_sets
 from motiondb.cli import main
-from motiondb.commands.inspection import marker_set_labels
 from motiondb.errors import InputError
 from motiondb.formats.c3d import (
     COP_MIN_FORCE_N,
@@ -32,6 +31,7 @@ from motiondb.formats.c3d import (
     split_subjects,
     unique_labels,
 )
+from motiondb.formats.c3d_summary import marker_set_labels
 from motiondb.resources import SHARED_DATA
 
 ROBUSTNESS = SHARED_DATA / "c3d" / "robustness"

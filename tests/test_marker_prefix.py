@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from motiondb.cli import main
-from motiondb.commands.inspection import marker_set_labels
 from motiondb.errors import InputError
 from motiondb.formats.c3d import C3DRecording, parse_c3d, read_c3d
+from motiondb.formats.c3d_summary import marker_set_labels
 from motiondb.formats.c3d_writer import c3d_bytes
 from motiondb.raw.dataset import MotionFile, MotionSpec, MotionSubject
 from motiondb.raw.ingest import assign_markers

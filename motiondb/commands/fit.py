@@ -6,20 +6,18 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from motiondb.body.kinematics import build
-from motiondb.body.model import ROOT_JOINTS, load_marker_sets, load_model, scale
 from motiondb.errors import InputError
-from motiondb.formats import c3d
-from motiondb.formats.mmm import MMMMotion, read_mmm, write_mmm
-from motiondb.recon.ik import SOLVERS, IKOptions, Solver
+
+if TYPE_CHECKING:
+    import numpy as np
+
+SOLVERS = ("lm", "subplex")  # motiondb.recon.ik.SOLVERS, without importing it for --help
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `fit`."""
-    parser = sub.add_parser("fit", help="reconstruct one recording on the MMM model (marker IK)")
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `fit`."""
     parser.add_argument("file", type=Path, help="C3D file, or MMM XML with MoCapMarker data")
     parser.add_argument("--height", type=float, required=True, help="subject height, m")
     parser.add_argument("--mass", type=float, required=True, help="subject mass, kg")
@@ -34,6 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _observed(path: Path, prefix: str | None) -> tuple[list[str], np.ndarray, float]:
     """Marker labels, positions (n, m, 3) in metres and the frame rate of a recording."""
+    import numpy as np
+
+    from motiondb.formats import c3d
+    from motiondb.formats.mmm import read_mmm
+
     if path.suffix.lower() == ".c3d":
         recording = c3d.read_c3d(path)
         prefixes = list(recording.prefixes)
@@ -54,6 +57,14 @@ def _observed(path: Path, prefix: str | None) -> tuple[list[str], np.ndarray, fl
 
 
 def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from motiondb.body.kinematics import build
+    from motiondb.body.model import ROOT_JOINTS, load_marker_sets, load_model, scale
+    from motiondb.formats import c3d
+    from motiondb.formats.mmm import MMMMotion, write_mmm
+    from motiondb.recon.ik import IKOptions, Solver
+
     labels, observed, rate = _observed(args.file, args.prefix)
     sets = load_marker_sets()
     name = args.marker_set or c3d.detect_marker_set(labels, {k: s.labels for k, s in

@@ -5,20 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from motiondb.body.kinematics import build, center_of_mass
-from motiondb.body.model import BodyModel, load_marker_sets, load_model, scale
-from motiondb.errors import ModelError
-from motiondb.files import write_atomic
-from motiondb.formats.osim import to_osim
-from motiondb.formats.urdf import to_urdf
+if TYPE_CHECKING:
+    from motiondb.body.model import BodyModel
 
-_EXPORTERS = {"urdf": to_urdf, "osim": to_osim}
+FORMATS = ("osim", "urdf")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `model info` and `model export`."""
-    parser = sub.add_parser("model", help="MMM reference model: report and export")
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `model info` and `model export`."""
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     info = actions.add_parser("info", help="DoF, segments, markers, mass and segment table")
     export = actions.add_parser("export", help="write the scaled model as URDF or OpenSim .osim")
@@ -27,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         p.add_argument("--mass", type=float, default=1.0, help="body mass in kg (default 1)")
     info.add_argument("--json", action="store_true", help="machine-readable output")
     info.set_defaults(run=_info)
-    export.add_argument("--format", choices=sorted(_EXPORTERS), required=True)
+    export.add_argument("--format", choices=FORMATS, required=True)
     export.add_argument("--marker-set", default="kit", help="virtual markers to include")
     export.add_argument("--out", type=Path, required=True, help="output file")
     export.set_defaults(run=_export)
@@ -35,6 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def model_report(body: BodyModel) -> dict:
     """Summary of a scaled model: sizes, DoF, joint sets, markers and per-segment figures."""
+    from motiondb.body.kinematics import build, center_of_mass
+    from motiondb.body.model import load_marker_sets
+
     kin = build(body)
     return {
         "model": body.name,
@@ -85,12 +84,20 @@ def _format(report: dict) -> str:
 
 
 def _info(args: argparse.Namespace) -> int:
+    from motiondb.body.model import load_model, scale
+
     report = model_report(scale(load_model(), args.height, args.mass))
     print(json.dumps(report, indent=2) if args.json else _format(report))
     return 0
 
 
 def _export(args: argparse.Namespace) -> int:
+    from motiondb.body.model import load_marker_sets, load_model, scale
+    from motiondb.errors import ModelError
+    from motiondb.files import write_atomic
+    from motiondb.formats.osim import to_osim
+    from motiondb.formats.urdf import to_urdf
+
     body = scale(load_model(), args.height, args.mass)
     sets = load_marker_sets()
     if args.marker_set not in sets:
@@ -98,7 +105,8 @@ def _export(args: argparse.Namespace) -> int:
             f"unknown marker set {args.marker_set!r}; known: {', '.join(sorted(sets))}"
         )
     markers = sets[args.marker_set]
-    write_atomic(args.out, _EXPORTERS[args.format](body, markers))
+    exporter = {"osim": to_osim, "urdf": to_urdf}[args.format]
+    write_atomic(args.out, exporter(body, markers))
     print(
         f"wrote {args.out} ({args.format}, {body.dof} DoF, {len(markers.markers)} markers, "
         f"height {args.height} m, mass {args.mass} kg)"

@@ -6,19 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-import yaml
-
 from motiondb.errors import InputError
-from motiondb.formats import c3d
-from motiondb.recon.objects import estimate_layout, layout_warning
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `object`."""
-    parser = sub.add_parser(
-        "object", help="estimate an object's marker layout from a C3D recording (YAML model)"
-    )
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `object`."""
     parser.add_argument("file", type=Path, help="C3D file with the object's markers")
     parser.add_argument("--markers", required=True,
                         help="comma-separated marker labels of the object (after --prefix)")
@@ -31,6 +23,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+    import yaml
+
+    from motiondb.formats import c3d
+    from motiondb.recon.objects import estimate_layout, layout_warning
+
     recording = c3d.read_c3d(args.file)
     names = [n.strip() for n in args.markers.split(",") if n.strip()]
     columns = {p + label: i for i, (p, label) in

@@ -6,32 +6,31 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
-
-from motiondb.db import index
-from motiondb.db.query import compile_query, search
 from motiondb.errors import InputError
-from motiondb.taxonomy import load_tree
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+DEFAULT_INDEX = Path("results") / "index" / "motiondb.duckdb"  # motiondb.db.index.DEFAULT_INDEX
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `query`."""
-    parser = sub.add_parser(
-        "query",
-        help="search motions with a boolean tag and facet query",
-        description='Search motions, e.g. "run OR (walk AND NOT slow)", "locomotion/bipedal '
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `query`."""
+    parser.description = (
+        'Search motions, e.g. "run OR (walk AND NOT slow)", "locomotion/bipedal '
         'AND sex:female AND height>=1.7", "object:cup OR has:imu". Tags match their whole '
         "subtree; facets: sex, age, height (m), mass (kg), subjects, object, has "
         "(video|force|imu), institution, project, duration (s), error (m). Bad queries exit "
-        "with status 2 and point at the problem.",
+        "with status 2 and point at the problem."
     )
     parser.add_argument("query", help="the query (quote it for the shell)")
     parser.add_argument(
         "--db",
         type=Path,
-        default=index.DEFAULT_INDEX,
-        help=f"index file (default {index.DEFAULT_INDEX})",
+        default=DEFAULT_INDEX,
+        help=f"index file (default {DEFAULT_INDEX})",
     )
     parser.add_argument(
         "--annotations",
@@ -67,6 +66,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.db import index
+    from motiondb.db.query import compile_query, search
+    from motiondb.taxonomy import load_tree
+
     if args.annotations is None:
         if args.tree is not None:
             raise InputError(args.tree, "--tree goes with --annotations (an index has its tree)")

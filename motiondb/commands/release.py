@@ -5,14 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from motiondb.release.archive import DEFAULT_PART_MAX_MB, build_release
+# motiondb.release.archive.DEFAULT_PART_MAX_MB, without importing it for --help
+DEFAULT_PART_MAX_MB = 2000.0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `release`."""
-    parser = sub.add_parser(
-        "release", help="build reproducible release archives from the workflow's results"
-    )
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `release`."""
     parser.add_argument("--results", type=Path, default=Path("results"),
                         help="the workflow's results folder (default: results)")
     parser.add_argument("--raw", type=Path,
@@ -26,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.release.archive import build_release
+
     out = args.out or args.results / "release"
     index = build_release(args.results, args.raw or args.results / "sample", out,
                           part_max_mb=args.part_max_mb, date=args.date, progress=print)

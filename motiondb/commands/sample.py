@@ -5,12 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from motiondb.sample.writer import write_sample, write_scale_sample
 
-
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `sample`."""
-    parser = sub.add_parser("sample", help="write the synthetic sample raw dataset")
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `sample`."""
     parser.add_argument("--out", type=Path, required=True, help="folder to write the dataset to")
     parser.add_argument("--walks", type=int, metavar="N",
                         help="instead of the sample, write N short walks (scale tests)")
@@ -19,6 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.sample.writer import write_sample, write_scale_sample
+
     if args.walks is not None:
         ids = write_scale_sample(args.out, args.walks, args.seconds)
     else:

@@ -15,14 +15,10 @@ import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-from motiondb.body.markersets import known_ids
-from motiondb.body.markersets import problems as marker_set_problems
-from motiondb.errors import InputError
-from motiondb.formats.c3d import read_c3d
-from motiondb.raw.dataset import DatasetError, Problem, RawDataset, load_dataset, printable
-from motiondb.taxonomy import load_tree
+if TYPE_CHECKING:
+    from motiondb.raw.dataset import Problem, RawDataset
 
 Status = Literal["valid", "problems", "unusable"]
 EXIT_CODES: dict[Status, int] = {"valid": 0, "problems": 1, "unusable": 2}
@@ -45,6 +41,8 @@ class Report:
 
     def summary(self) -> str:
         """One line: what was found and the number of problems."""
+        from motiondb.raw.dataset import printable
+
         files = len({p.path for p in self.problems})
         found = f"{len(self.problems)} problem(s) in {files} file(s)"
         if self.dataset is None:
@@ -74,6 +72,11 @@ def check(root: Path, *, deep: bool = False) -> Report:
     """Check the raw dataset at `root` as the workflow loads it (with the project's taxonomy,
     MotionDB's and the dataset's marker sets); `deep`: also read each valid motion's C3D
     files."""
+    from motiondb.body.markersets import known_ids
+    from motiondb.body.markersets import problems as marker_set_problems
+    from motiondb.raw.dataset import DatasetError, Problem, load_dataset
+    from motiondb.taxonomy import load_tree
+
     try:
         dataset = load_dataset(root, resolve_tag=load_tree().resolve, marker_sets=known_ids(root))
     except DatasetError as exc:
@@ -84,6 +87,10 @@ def check(root: Path, *, deep: bool = False) -> Report:
 
 
 def _c3d_problems(dataset: RawDataset) -> list[Problem]:
+    from motiondb.errors import InputError
+    from motiondb.formats.c3d import read_c3d
+    from motiondb.raw.dataset import Problem
+
     found = []
     for motion in dataset.motions:
         trials = [s.static_trial for s in motion.subjects if s.static_trial is not None]
@@ -95,11 +102,8 @@ def _c3d_problems(dataset: RawDataset) -> list[Problem]:
     return found
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `validate`."""
-    parser = sub.add_parser(
-        "validate", help="check a raw dataset (metadata, files, links) before a long run"
-    )
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `validate`."""
     parser.add_argument("raw", type=Path, help="the raw dataset folder")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--deep", action="store_true",
@@ -108,6 +112,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.raw.dataset import printable
+
     report = check(args.raw, deep=args.deep)
     if args.json:
         print(json.dumps(report.as_json(), indent=1))

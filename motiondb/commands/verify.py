@@ -6,14 +6,10 @@ import argparse
 from pathlib import Path
 
 from motiondb.errors import InputError
-from motiondb.release.verify import safe_extract, verify_path
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `verify`."""
-    parser = sub.add_parser(
-        "verify", help="check release checksums, manifests and table schemas"
-    )
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `verify`."""
     parser.add_argument("path", type=Path,
                         help="a release folder (with SHA256SUMS), an archive or an unpacked "
                              "release folder")
@@ -23,6 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.release.verify import safe_extract, verify_path
+
     if args.extract and not args.path.is_file():
         raise InputError(args.path, "--extract needs an archive file")
     report = verify_path(args.path)

@@ -31,7 +31,9 @@ def _locked() -> dict[str, str]:
 
 def test_environment_yml_matches_lock_file() -> None:
     project = tomllib.loads((PROJECT_ROOT / "pyproject.toml").read_text())["project"]
-    direct = {_normalise(d) for d in project["dependencies"]}
+    extras = [d for group in project["optional-dependencies"].values() for d in group]
+    direct = {_normalise(re.match(r"[\w.-]+", d)[0]) for d in [*project["dependencies"], *extras]}
+    direct.discard(project["name"])  # an extra naming another extra
     locked = _locked()
     assert direct <= set(locked), f"not in the lock file: {direct - set(locked)}"
     env = yaml.safe_load((PROJECT_ROOT / "environment.yml").read_text())

@@ -29,7 +29,6 @@ from motiondb.files import write_atomic
 
 STAGES = ("ingest", "reconstruct", "analysis", "video")
 """The per-motion stages, in the order their data flows."""
-STATUSES = ("ok", "failed", "skipped")
 STATUS_FORMAT = 1
 _NOT_THE_MOTIONS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
 T = TypeVar("T")

@@ -7,11 +7,10 @@ import json
 import signal
 import subprocess
 import sys
-from dataclasses import replace
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pytest
 
 from motiondb.body.model import load_marker_sets
@@ -19,19 +18,15 @@ from motiondb.cli import main
 from motiondb.errors import InputError
 from motiondb.formats.c3d import (
     COP_MIN_FORCE_N,
-    MARKERS_SCHEMA,
     C3DRecording,
-    analog_frame,
-    analog_schema,
     detect_marker_set,
-    markers_frame,
     parse_c3d,
     read_c3d,
     split_label,
-    split_subjects,
     unique_labels,
 )
 from motiondb.formats.c3d_summary import marker_set_labels
+from motiondb.raw.ingest import analog_table, markers_table
 from motiondb.resources import SHARED_DATA
 
 ROBUSTNESS = SHARED_DATA / "c3d" / "robustness"
@@ -445,16 +440,9 @@ def test_split_and_unique_labels() -> None:
     assert labels == ("X", "X_2", "Y", "X_3", "X") and repeated == ("X",)
 
 
-def test_subject_prefixes_are_kept_and_split(shared_data: Path) -> None:
+def test_subject_prefixes_are_kept(shared_data: Path) -> None:
     rec = read_c3d(shared_data / "c3d" / "objects" / "Vicon.c3d")
-    subjects = split_subjects(rec)
-    assert set(subjects) == {"Daphnee", "boite"}
-    assert len(subjects["boite"].labels) == 8 and len(subjects["Daphnee"].labels) == 43
-    box = [rec.labels.index(label) for label in subjects["boite"].labels]
-    np.testing.assert_array_equal(subjects["boite"].markers, rec.markers[:, box])
-    twin = replace(rec, labels=("LASI",) * rec.markers.shape[1])
-    with pytest.raises(ValueError, match="split_subjects"):
-        markers_frame(twin)
+    assert Counter(rec.prefixes) == {"Daphnee": 43, "boite": 8}
 
 
 def test_detect_marker_set_is_a_pure_overlap_choice() -> None:
@@ -469,11 +457,8 @@ def test_detect_marker_set_is_a_pure_overlap_choice() -> None:
     assert none.name is None and none.unknown == ("Q",)
 
 
-def test_marker_set_labels_without_the_model_module(monkeypatch: pytest.MonkeyPatch) -> None:
-    expected = {name: s.labels for name, s in load_marker_sets().items()}
-    assert marker_set_labels() == expected
-    monkeypatch.setitem(sys.modules, "motiondb.body.model", None)  # import now raises ImportError
-    assert marker_set_labels() == expected
+def test_marker_set_labels_are_the_model_marker_sets() -> None:
+    assert marker_set_labels() == {name: s.labels for name, s in load_marker_sets().items()}
 
 
 def test_hdm05_recording_is_detected_as_the_cmu_set(shared_data: Path) -> None:
@@ -486,28 +471,25 @@ def test_hdm05_recording_is_detected_as_the_cmu_set(shared_data: Path) -> None:
 # --------------------------------------------------------------------------- tables
 
 
-def test_markers_frame_round_trips_through_its_schema(walking2: C3DRecording) -> None:
-    frame = markers_frame(walking2)
-    assert list(frame.columns) == MARKERS_SCHEMA.names
-    assert len(frame) == walking2.n_frames * len(walking2.labels)
-    table = pa.Table.from_pandas(frame, schema=MARKERS_SCHEMA, preserve_index=False)
-    assert table.schema.equals(MARKERS_SCHEMA)
-    back = table.to_pandas()
-    assert back["frame"].dtype == np.int32 and back["frame"].iloc[-1] == 1249
-    row = back[(back["frame"] == 601) & (back["marker"] == "RTH2")]
+def test_markers_table_of_a_recording(walking2: C3DRecording) -> None:
+    owner: list[str | None] = ["s1"] * len(walking2.labels)
+    rows = markers_table("m1", walking2, owner).to_pandas()
+    assert len(rows) == walking2.n_frames * len(walking2.labels)
+    assert rows["frame"].dtype == np.int32 and rows["frame"].iloc[-1] == walking2.n_frames - 1
+    row = rows[(rows["frame"] == 600) & (rows["marker"] == "RTH2")]
     xyz = row[["x_m", "y_m", "z_m"]].to_numpy()[0]
     np.testing.assert_array_equal(xyz, walking2.markers[600, walking2.labels.index("RTH2")])
-    assert back["x_m"].isna().sum() == np.isnan(walking2.markers[..., 0]).sum()
+    assert rows["time_s"].iloc[-1] == walking2.times[-1]
+    assert rows["x_m"].isna().sum() == np.isnan(walking2.markers[..., 0]).sum()
 
 
-def test_analog_frame_carries_units(walking2: C3DRecording) -> None:
-    frame, units = analog_frame(walking2)
-    schema = analog_schema(walking2)
-    assert list(frame.columns) == ["time_s", *walking2.analog.labels] == schema.names
-    assert units["Mx1"] == "Nmm" and schema.field("Mx1").metadata == {b"unit": b"Nmm"}
-    table = pa.Table.from_pandas(frame, schema=schema, preserve_index=False)
-    assert table.num_rows == 9992 and table.column("time_s")[1].as_py() == 1 / 2000
-    np.testing.assert_array_equal(table.column("Fz2").to_numpy(), walking2.analog.data[:, 8])
+def test_analog_table_carries_units(walking2: C3DRecording) -> None:
+    rows = analog_table("m1", walking2).to_pandas()
+    assert list(dict.fromkeys(rows["channel"])) == list(walking2.analog.labels)
+    assert set(rows.loc[rows["channel"] == "Mx1", "unit"]) == {"Nmm"}
+    fz2 = rows[rows["channel"] == "Fz2"]
+    assert len(fz2) == 9992 and fz2["time_s"].iloc[1] == 1 / 2000
+    np.testing.assert_array_equal(fz2["value"].to_numpy(), walking2.analog.data[:, 8])
 
 
 def test_recording_arrays_are_read_only(walking2: C3DRecording) -> None:

@@ -57,8 +57,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
 
 from motiondb.errors import InputError
 
@@ -72,19 +70,6 @@ MODEL_OUTPUT_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REAC
 MAX_RATE_HZ = 1e6
 """Highest frame rate accepted, far above any motion capture system: a higher one is a corrupt
 value (random bits read as a float are often ~1e38)."""
-
-MARKERS_SCHEMA = pa.schema(
-    [
-        pa.field("frame", pa.int32(), nullable=False),
-        pa.field("time_s", pa.float64(), nullable=False),
-        pa.field("marker", pa.string(), nullable=False),
-        pa.field("x_m", pa.float64()),
-        pa.field("y_m", pa.float64()),
-        pa.field("z_m", pa.float64()),
-    ]
-)
-"""Long marker table: one row per (frame, marker); NaN coordinates where the marker is missing."""
-
 
 # --------------------------------------------------------------------------- public types
 
@@ -1096,20 +1081,6 @@ def read_c3d(path: str | Path) -> C3DRecording:
     return parse_c3d(data, str(path))
 
 
-def split_subjects(recording: C3DRecording) -> dict[str, C3DRecording]:
-    """One recording per label prefix (subject), each holding only that subject's markers."""
-    out: dict[str, C3DRecording] = {}
-    for prefix in dict.fromkeys(recording.prefixes):
-        keep = [i for i, p in enumerate(recording.prefixes) if p == prefix]
-        out[prefix] = replace(
-            recording,
-            markers=_frozen(recording.markers[:, keep, :]),
-            labels=tuple(recording.labels[i] for i in keep),
-            prefixes=(prefix,) * len(keep),
-        )
-    return out
-
-
 # --------------------------------------------------------------------------- marker sets
 
 
@@ -1139,46 +1110,3 @@ def detect_marker_set(
         unknown=tuple(label for label in labels if label.upper() not in expected),
         missing=tuple(label for label in marker_sets[name] if label.upper() not in observed),
     )
-
-
-# --------------------------------------------------------------------------- tables
-
-
-def markers_frame(recording: C3DRecording) -> pd.DataFrame:
-    """Long marker table (:data:`MARKERS_SCHEMA`): one row per frame and marker, frame-major.
-
-    Raises ValueError when labels repeat across subjects (use :func:`split_subjects` first).
-    """
-    if len(set(recording.labels)) != len(recording.labels):
-        raise ValueError(f"{recording.path}: labels repeat across subjects; split_subjects first")
-    n_frames, n_markers = recording.markers.shape[:2]
-    frames = np.arange(recording.first_frame, recording.first_frame + n_frames, dtype=np.int32)
-    xyz = recording.markers.reshape(n_frames * n_markers, 3)
-    return pd.DataFrame(
-        {
-            "frame": np.repeat(frames, n_markers),
-            "time_s": np.repeat(recording.times, n_markers),
-            "marker": np.tile(np.array(recording.labels, dtype=object), n_frames),
-            "x_m": xyz[:, 0],
-            "y_m": xyz[:, 1],
-            "z_m": xyz[:, 2],
-        }
-    )
-
-
-def analog_schema(recording: C3DRecording) -> pa.Schema:
-    """Schema of :func:`analog_frame`: ``time_s``, then one float64 field per channel whose
-    metadata key ``unit`` holds the channel's unit."""
-    channels = zip(recording.analog.labels, recording.analog.units, strict=True)
-    return pa.schema(
-        [pa.field("time_s", pa.float64(), nullable=False)]
-        + [pa.field(label, pa.float64(), metadata={"unit": unit}) for label, unit in channels]
-    )
-
-
-def analog_frame(recording: C3DRecording) -> tuple[pd.DataFrame, dict[str, str]]:
-    """Wide analog table (``time_s`` + one column per channel) and each channel's unit."""
-    analog = recording.analog
-    columns = {"time_s": recording.analog_times}
-    columns.update({label: analog.data[:, i] for i, label in enumerate(analog.labels)})
-    return pd.DataFrame(columns), dict(zip(analog.labels, analog.units, strict=True))

@@ -417,17 +417,3 @@ def segment_trajectory(kin: Kinematics, q: np.ndarray, segment: str) -> list[pin
     """World pose of one segment frame per configuration."""
     data = kin.new_data()
     return [segment_poses(kin, row, data)[segment] for row in q]
-
-
-def add_noise_and_gaps(
-    markers: np.ndarray,
-    *,
-    rng: np.random.Generator,
-    noise_m: float,
-    gaps: Sequence[tuple[int, int, int]] = (),
-) -> np.ndarray:
-    """Markers with Gaussian noise (σ = ``noise_m``) and gaps (marker, first, last frame)."""
-    noisy = markers + rng.normal(0.0, noise_m, markers.shape)
-    for marker, first, last in gaps:
-        noisy[first:last, marker] = np.nan
-    return noisy

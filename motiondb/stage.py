@@ -28,7 +28,6 @@ from typing import TypeVar
 from motiondb.errors import MotionDBError
 from motiondb.files import write_atomic
 
-STATUSES = ("ok", "failed", "skipped")
 STATUS_FORMAT = 1
 _NOT_THE_MOTIONS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
 T = TypeVar("T")

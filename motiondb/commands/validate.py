@@ -15,16 +15,11 @@ import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-from motiondb.errors import DatasetError, InputError
-from motiondb.formats.c3d import read_c3d
-from motiondb.raw.loader import load_dataset
-from motiondb.raw.markersets import known_ids
-from motiondb.raw.markersets import problems as marker_set_problems
-from motiondb.raw.messages import Problem, printable
-from motiondb.raw.records import RawDataset
-from motiondb.taxonomy import load_tree
+if TYPE_CHECKING:
+    from motiondb.raw.messages import Problem
+    from motiondb.raw.records import RawDataset
 
 Status = Literal["valid", "problems", "unusable"]
 EXIT_CODES: dict[Status, int] = {"valid": 0, "problems": 1, "unusable": 2}
@@ -47,6 +42,8 @@ class Report:
 
     def summary(self) -> str:
         """One line: what was found and the number of problems."""
+        from motiondb.raw.messages import printable
+
         files = len({p.path for p in self.problems})
         found = f"{len(self.problems)} problem(s) in {files} file(s)"
         if self.dataset is None:
@@ -76,6 +73,13 @@ def check(root: Path, *, deep: bool = False) -> Report:
     """Check the raw dataset at `root` as the workflow loads it (with the project's taxonomy,
     MotionDB's and the dataset's marker sets); `deep`: also read each valid motion's C3D
     files."""
+    from motiondb.errors import DatasetError
+    from motiondb.raw.loader import load_dataset
+    from motiondb.raw.markersets import known_ids
+    from motiondb.raw.markersets import problems as marker_set_problems
+    from motiondb.raw.messages import Problem
+    from motiondb.taxonomy import load_tree
+
     try:
         dataset = load_dataset(root, resolve_tag=load_tree().resolve, marker_sets=known_ids(root))
     except DatasetError as exc:
@@ -86,6 +90,10 @@ def check(root: Path, *, deep: bool = False) -> Report:
 
 
 def _c3d_problems(dataset: RawDataset) -> list[Problem]:
+    from motiondb.errors import InputError
+    from motiondb.formats.c3d import read_c3d
+    from motiondb.raw.messages import Problem
+
     found = []
     for motion in dataset.motions:
         trials = [s.static_trial for s in motion.subjects if s.static_trial is not None]
@@ -97,11 +105,8 @@ def _c3d_problems(dataset: RawDataset) -> list[Problem]:
     return found
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add `validate`."""
-    parser = sub.add_parser(
-        "validate", help="check a raw dataset (metadata, files, links) before a long run"
-    )
+def register(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of `validate`."""
     parser.add_argument("raw", type=Path, help="the raw dataset folder")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--deep", action="store_true",
@@ -110,6 +115,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from motiondb.raw.messages import printable
+
     report = check(args.raw, deep=args.deep)
     if args.json:
         print(json.dumps(report.as_json(), indent=1))

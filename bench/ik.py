@@ -7,7 +7,7 @@ For each dataset, every method fits the same frames on the same scaled MMM model
   (slow: only the first ``--subplex-frames`` frames, on one dataset per group unless
   ``--subplex-all``); ``lm`` is run again on exactly those frames for the comparison.
 - ``lm``: the default bounded Levenberg–Marquardt solver.
-- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.body.calibration`` (n/a while
+- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.recon.calibration`` (n/a while
   that module is not importable).
 - ``opensim``: OpenSim's InverseKinematicsTool (default accuracy 1e-5) on the model exported by
   :func:`to_osim` (the coordinates outside the joint set locked at 0, the root's default pose set
@@ -336,17 +336,17 @@ def run_solver(
 
 def _calibrate() -> tuple[Callable | None, str]:
     try:
-        module = importlib.import_module("motiondb.body.calibration")
+        module = importlib.import_module("motiondb.recon.calibration")
     except ImportError as exc:
-        return None, f"n/a: motiondb.body.calibration not importable ({exc})"
+        return None, f"n/a: motiondb.recon.calibration not importable ({exc})"
     function = getattr(module, "calibrate", None)
     if function is None:
-        return None, "n/a: motiondb.body.calibration has no calibrate()"
+        return None, "n/a: motiondb.recon.calibration has no calibrate()"
     return function, ""
 
 
 def run_calibrated(case: Case, repeats: int) -> Result:
-    """``lm`` on the model calibrated to the subject by ``motiondb.body.calibration.calibrate``."""
+    """``lm`` on the model calibrated to the subject by ``motiondb.recon.calibration.calibrate``."""
     calibrate, why = _calibrate()
     if calibrate is None:
         return Result(case.name, "lm+calib", note=why)

@@ -31,11 +31,6 @@ FORBIDDEN = (
 )
 """(importer, what it may not import): each a module or a package and everything below it."""
 
-KNOWN = {
-    "motiondb.body": "body.calibration imports recon.ik (its solver) and body.markersets imports "
-    "raw.dataset (marker set documents): to be moved by the calibration and dataset work",
-}
-"""Layers that break their rule today, and why (strict: the test fails once they keep it)."""
 
 
 def _modules() -> dict[str, Path]:
@@ -128,9 +123,7 @@ def test_no_import_cycle() -> None:
 
 
 @pytest.mark.parametrize(("importer", "forbidden"), [
-    pytest.param(importer, forbidden, id=importer, marks=[
-        pytest.mark.xfail(strict=True, reason=KNOWN[importer])] if importer in KNOWN else [])
-    for importer, forbidden in FORBIDDEN
+    pytest.param(importer, forbidden, id=importer) for importer, forbidden in FORBIDDEN
 ])
 def test_layers_import_one_way(importer: str, forbidden: tuple[str, ...]) -> None:
     wrong = sorted(

@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 
 from motiondb.body import kinematics
-from motiondb.body.calibration import (
+from motiondb.body.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model, scale
+from motiondb.errors import MotionDBError
+from motiondb.formats.mmm import read_mmm
+from motiondb.recon.calibration import (
     GROUP_TABLE,
     Calibration,
     CalibrationOptions,
@@ -18,9 +21,6 @@ from motiondb.body.calibration import (
     scale_groups,
     select_frames,
 )
-from motiondb.body.model import BodyModel, Marker, MarkerSet, load_marker_sets, load_model, scale
-from motiondb.errors import MotionDBError
-from motiondb.formats.mmm import read_mmm
 from motiondb.recon.ik import IKOptions, Solver
 
 HEIGHT_M, MASS_KG = 1.75, 72.0

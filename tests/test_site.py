@@ -18,11 +18,11 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from motiondb.body.calibration import subject_model
 from motiondb.body.kinematics import build, segment_poses
 from motiondb.body.model import load_model, scale
 from motiondb.db import index, tables
 from motiondb.db.search import motion_ids
+from motiondb.recon.calibration import subject_model
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 from motiondb.web.examples import run_sql_examples

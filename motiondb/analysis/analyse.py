@@ -19,13 +19,13 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from motiondb.analysis import mechanics
-from motiondb.body.calibration import subject_model
 from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, BodyModel
 from motiondb.db import tables
 from motiondb.formats.mmm import MMMMotion
 from motiondb.layout import stage_tables
 from motiondb.manifest import Manifest
+from motiondb.recon.calibration import subject_model
 
 ANALYSIS_TABLES = stage_tables("analysis")
 

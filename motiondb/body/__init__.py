@@ -1,3 +1,3 @@
-"""The MMM body model: definition and scaling, kinematics, the compiled chain, marker sets and
-subject calibration.
+"""The MMM body model: definition and scaling, kinematics, the compiled chain, and marker sets
+on the model.
 """

@@ -5,7 +5,7 @@ dataset's own (``markersets/<id>.yaml``, schema ``config/schemas/markerset.yaml`
 A dataset's marker set places each marker at an anatomical landmark of the model (a marker of
 :data:`LANDMARK_SET`, optionally shifted) or on a segment at an offset, in the segment's frame as
 fractions of body height. Its id must not be one of MotionDB's own sets. ``ik.calibrate`` fits
-the offsets to each subject (:mod:`motiondb.body.calibration`).
+the offsets to each subject (:mod:`motiondb.recon.calibration`).
 """
 
 from __future__ import annotations

@@ -1,3 +1,3 @@
-"""Reconstruction: marker inverse kinematics, rigid objects, and the reconstruction stage of one
-motion.
+"""Reconstruction: marker inverse kinematics, subject calibration, rigid objects, and the
+reconstruction stage of one motion.
 """

@@ -12,7 +12,6 @@ import numpy as np
 import pyarrow as pa
 
 from motiondb.body import markersets
-from motiondb.body.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, MarkerSet, load_model, scale
 from motiondb.db import tables
@@ -20,6 +19,7 @@ from motiondb.errors import MotionDBError
 from motiondb.formats.mmm import MMMMotion, SensorStream
 from motiondb.layout import stage_tables
 from motiondb.manifest import Manifest
+from motiondb.recon.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.recon.ik import FrameFit, IKOptions, Solver
 from motiondb.recon.objects import ObjectFit, fit_object
 

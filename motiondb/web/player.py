@@ -17,10 +17,10 @@ import numpy as np
 import pinocchio as pin
 import pyarrow.parquet as pq
 
-from motiondb.body.calibration import subject_model
 from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS
 from motiondb.db import tables
+from motiondb.recon.calibration import subject_model
 
 PLAYER_FPS = 25.0
 

@@ -22,10 +22,12 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
-import yaml
 
 from motiondb.db import tables
 from motiondb.db.index import build_index
+from motiondb.layout import Layout
+from motiondb.manifest import FileEntry, Manifest, write_manifest
+from motiondb.privacy import Gate
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
 from motiondb.web.site import build_site
@@ -37,8 +39,7 @@ EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "jo
 
 
 def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
-    """Synthetic tables for ``n_motions`` motions below ``root/tables`` and a raw dataset
-    description in ``root/raw``."""
+    """Synthetic tables and manifests for ``n_motions`` motions below ``root``."""
     rng = np.random.default_rng(seed)
     tree = load_tree()
     leaves = [n.id for n in tree.nodes if not tree.children(n.id)]
@@ -108,14 +109,14 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
                          "worst_frame_error_m": [float(errors.mean() * 1.5)]})
     for name in EMPTY:
         write(str(out / f"{name}.parquet"), tables.empty(name))
-    raw = root / "raw"
-    for folder in ("subjects", "motions"):
-        (raw / folder).mkdir(parents=True)
-    (raw / "dataset.yaml").write_text(yaml.safe_dump({
-        "name": "Synthetic benchmark", "version": "1.0.0", "license": "CC-BY-4.0",
-        "citation": {"text": "Synthetic benchmark dataset."},
-        "institutions": [{"id": "lab", "name": "Lab", "country": "DE"}],
-        "projects": [{"id": "p", "name": "Project", "institution": "lab"}]}))
+    rows("dataset", {"name": ["Synthetic benchmark"], "version": ["1.0.0"],
+                     "license": ["CC-BY-4.0"], "citation": ["Synthetic benchmark dataset."],
+                     "doi": [None], "description": [None], "homepage": [None]})
+    results = Layout(root)
+    for motion in ids:  # the files the manifests name do not exist: no raw file is copied
+        write_manifest(results.manifest(motion), Manifest(motion, "ok", files=tuple(
+            FileEntry(path.rsplit("/", 1)[1], kind, "public", str(root / "raw" / path))
+            for m, path, kind in files if m == motion)))
 
 
 def _index(root: Path, out: Path) -> None:
@@ -147,13 +148,13 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
                      f"{time.process_time() - cpu:.1f} | 1 | 1 | "
                      f"{index.stat().st_size / 1e6:.1f} |")
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site, index=index)
+        report = build_site(root, site, index=index, gate=Gate([]))
         cold = time.perf_counter() - began
         count, size = _size(site)
         lines.append(f"| cold | {cold:.1f} | {time.process_time() - cpu:.1f} | "
                      f"{len(report.written)} | {count} | {size / 1e6:.1f} |")
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site, index=index)
+        report = build_site(root, site, index=index, gate=Gate([]))
         lines.append(f"| nothing changed | {time.perf_counter() - began:.1f} | "
                      f"{time.process_time() - cpu:.1f} | {len(report.written)} | {count} | "
                      f"{size / 1e6:.1f} |")
@@ -165,7 +166,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
                            tables.to_arrow("motions", columns))
         _index(root, index)
         began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, root / "raw", site, index=index)
+        report = build_site(root, site, index=index, gate=Gate([]))
         lines.append(f"| one motion changed | {time.perf_counter() - began:.1f} | "
                      f"{time.process_time() - cpu:.1f} | "
                      f"{len(report.written)} ({', '.join(sorted(report.written))}) | {count} | "

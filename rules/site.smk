@@ -17,7 +17,7 @@ rule site:
     output:
         index=LAYOUT.site / "index.html",
     params:
-        raw=RAW,
+        private=raw("subjects"),
     log:
         LAYOUT.log("site.log"),
     benchmark:

@@ -11,8 +11,8 @@ from motiondb.web.site import build_site
 log = configure_logging(snakemake)  # noqa: F821
 params, inputs, output = snakemake.params, snakemake.input, snakemake.output  # noqa: F821
 site = Path(output.index).parent  # <results>/site/index.html
-report = build_site(site.parent, Path(params.raw), site, index=Path(inputs.index),
-                    gate=load_gate(params.raw, inputs.privacy))
+report = build_site(site.parent, site, index=Path(inputs.index),
+                    gate=load_gate(params.private, inputs.privacy))
 log.info("site: %d files written, %d unchanged, %d removed", len(report.written),
          len(report.unchanged), len(report.removed))
 for motion_id, error in report.failed:

@@ -177,7 +177,7 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
             gate.check_duckdb("index/motiondb.duckdb", built)))
     assert index.contents(target) == before  # the old index stays in place
     with pytest.raises(PrivacyError, match=r"site/data/index\.js: contains subject s02's"):
-        build_site(copy, raw, copy / "site", index=target, gate=gate, player=False,
+        build_site(copy, copy / "site", index=target, gate=gate, player=False,
                    tag_queries=False)
     with pytest.raises(PrivacyError) as caught:
         build_release(copy, raw, tmp_path / "release", part_max_mb=2000, date="2024-05-01")

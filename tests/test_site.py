@@ -22,6 +22,7 @@ from motiondb.body.kinematics import build, segment_poses
 from motiondb.body.model import load_model, scale
 from motiondb.db import index, tables
 from motiondb.db.search import motion_ids
+from motiondb.privacy import load_gate
 from motiondb.recon.calibration import subject_model
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
@@ -304,7 +305,7 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
     out = tmp_path / "site"
     db = results / "index" / "motiondb.duckdb"
     shutil.copytree(workflow_results / "site", out, copy_function=shutil.copy2)
-    first = build_site(results, raw, out, index=db)
+    first = build_site(results, out, index=db, gate=load_gate(raw / "subjects"))
     # same inputs, same bytes: rebuilding over the workflow's site changes nothing
     assert first.written == () and first.removed == () and first.failed == ()
     before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
@@ -317,7 +318,7 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
     tables.write_table(str(results / "tables" / "motions.parquet"),
                        tables.to_arrow("motions", columns))
     index.build_index({p.stem: p for p in (results / "tables").glob("*.parquet")}, load_tree(), db)
-    second = build_site(results, raw, out, index=db)
+    second = build_site(results, out, index=db, gate=load_gate(raw / "subjects"))
     changed = sorted(p.relative_to(out).as_posix() for p, t in before.items()
                      if p.stat().st_mtime_ns != t)
     assert changed == sorted(second.written)
@@ -338,8 +339,8 @@ def test_long_lists_are_split_into_linked_pages(workflow_results: Path, tmp_path
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("motiondb.web.site.PAGE_SIZE", 4)
     out = tmp_path / "site"
-    build_site(workflow_results, workflow_results / "sample", out,
-               index=workflow_results / "index" / "motiondb.duckdb", player=False,
+    build_site(workflow_results, out, index=workflow_results / "index" / "motiondb.duckdb",
+               gate=load_gate(workflow_results / "sample" / "subjects"), player=False,
                tag_queries=False)
     motions = pq.read_table(workflow_results / "tables" / "motions.parquet").to_pylist()
     tags = pq.read_table(workflow_results / "tables" / "motion_tags.parquet").to_pylist()

@@ -22,7 +22,7 @@ from motiondb.layout import STAGES
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (
-    "motions", "motion_subjects", "motion_objects", "motion_tags", "subjects", "objects",
+    "dataset", "motions", "motion_subjects", "motion_objects", "motion_tags", "subjects", "objects",
     "files", "fit_summary", "fit_quality", "institutions", "projects",
 )
 
@@ -67,6 +67,13 @@ def load_catalog(tables_dir: Path, optional: Iterable[str] = ()) -> Catalog:
         if path.exists():
             rows[name] = read_table(path)
     return Catalog(rows)
+
+
+def dataset_info(catalog: Catalog) -> dict:
+    """What the pages say of the dataset (the ``dataset`` table's row): name, version,
+    license, citation (text, DOI), description, homepage."""
+    (row,) = catalog.table("dataset")
+    return {**row, "citation": {"text": row["citation"], "doi": row["doi"]}}
 
 
 def _group(rows: Iterable[Mapping], key: str) -> dict[str, list[Mapping]]:

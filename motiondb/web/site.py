@@ -31,15 +31,15 @@ from motiondb.db.search import motion_ids
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.jsdata import as_script
-from motiondb.privacy import Gate, PrivacyError, private_values, require_clean
-from motiondb.raw.folder import SUBJECTS_DIR
-from motiondb.raw.loader import load_dataset_info
-from motiondb.raw.planning import published_source
+from motiondb.layout import RAW_PREFIX, Layout
+from motiondb.manifest import read_manifest
+from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
 from motiondb.web.examples import run_sql_examples
 from motiondb.web.player import player_payload, read_columns
 from motiondb.web.plots import Series, line_chart
 from motiondb.web.records import (
+    dataset_info,
     describe,
     load_catalog,
     motion_records,
@@ -330,27 +330,27 @@ class BuildReport:
 
 def build_site(
     results_root: Path,
-    raw_root: Path,
     out: Path,
     *,
     index: Path,
+    gate: Gate,
     three_js: Path = THREE_JS,
     templates: Path = SITE_DIR / "templates",
     static: Path = SITE_DIR / "static",
     player: bool = True,
     tag_queries: bool = True,
-    gate: Gate | None = None,
 ) -> BuildReport:
-    """Build the website from ``results_root`` (tables and per-motion results) and the
-    ``index`` built from its tables into ``out``; ``raw_root`` is the raw dataset (its
-    description and public raw files). The index is read, never written.
+    """Build the website from ``results_root`` (tables, manifests and per-motion results) and
+    the ``index`` built from its tables into ``out``. The index is read, never written; the
+    motions' public raw files are copied from where their manifests say they are.
 
     A motion whose page cannot be built is logged and listed in the report; the rest of the
     site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
-    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``
-    (default: the private values of the raw dataset's subjects); a finding stops the build.
+    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``; a
+    finding stops the build.
     """
-    results_root, raw_root, out = Path(results_root), Path(raw_root), Path(out)
+    results_root, out = Path(results_root), Path(out)
+    layout = Layout(results_root)
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
     catalog = load_catalog(results_root / "tables",
@@ -362,12 +362,10 @@ def build_site(
         tags = tag_query_examples(con) if tag_queries else []
     if set(errors) != {m["motion_id"] for m in catalog.table("motions")}:
         raise InputError(index, "the index holds other motions than the tables: rebuild it")
-    info = load_dataset_info(raw_root)
+    info = dataset_info(catalog)
     records = motion_records(catalog, tree, errors)
     counts = tag_counts(records, tree)
     env = environment(templates)
-    if gate is None:
-        gate = Gate(private_values(raw_root / SUBJECTS_DIR))
     writer = SiteWriter(out, gate)
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
                     "depth": tree.depth(n.id), "count": counts[n.id],
@@ -404,11 +402,13 @@ def build_site(
         motion_id = record["motion_id"]
         motion_dir = results_root / "motions" / motion_id
         try:
+            sources = {f.public_path(motion_id): Path(f.source)
+                       for f in read_manifest(layout.manifest(motion_id)).files}
             for file in record["files"]:
-                if file["path"].startswith("raw/"):  # where its links lead, inside the raw folder
-                    source = published_source(raw_root, file["path"].removeprefix("raw/"))
+                if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
+                    source = sources[file["path"]]
                 else:
-                    source = results_root / file["path"].removeprefix("derived/")
+                    source = layout.local(file["path"])
                 if source.is_file():
                     writer.copy(f"files/{file['path']}", source)
             videos = [v for v in _videos(record) if v["src"] in writer.produced]

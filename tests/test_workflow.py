@@ -118,14 +118,16 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
 ])
 def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_file: Path,
                                                   reruns: set[str]) -> None:
-    """The project's data files are declared inputs: a newer model reruns the exports, every
-    reconstruction and what follows, and no ingestion or video job; a newer taxonomy reruns
-    ingestion (tags are resolved there) and so everything after it."""
-    before = data_file.stat()
+    """The project's data files are declared inputs: an edited model reruns the exports, every
+    reconstruction and what follows, and no ingestion or video job; an edited taxonomy reruns
+    ingestion (tags are resolved there) and so everything after it. (Snakemake compares the
+    inputs' checksums: the edit is a YAML comment, taken back afterwards.)"""
+    before, content = data_file.stat(), data_file.read_bytes()
     try:
-        os.utime(data_file, (before.st_atime, before.st_mtime + 3600))
+        data_file.write_bytes(content + b"\n# edited by a test\n")
         jobs = _planned_jobs(workflow_results)
     finally:
+        data_file.write_bytes(content)
         os.utime(data_file, ns=(before.st_atime_ns, before.st_mtime_ns))
     assert {rule for rule, _ in jobs} == reruns
     per_motion = [rule for rule, w in jobs if w]

@@ -88,6 +88,12 @@ def raw_motion_file(motion_id: str, path: str) -> str:
     return raw_path(f"motions/{motion_id}/{path}")
 
 
+def video_name(path: str) -> str:
+    """Name of a raw video's web versions in its motion's ``video/`` folder (``path``: the
+    video's path in its motion folder; ``<name>.mp4``, poster and thumbnails)."""
+    return PurePosixPath(path).with_suffix("").as_posix().replace("/", "_")
+
+
 @dataclass(frozen=True)
 class Layout:
     """The paths of one results folder (``root``)."""

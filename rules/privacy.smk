@@ -11,7 +11,6 @@ rule privacy:
         manifests=motion_manifests,
         statuses=motion_statuses,
         metadata=metadata_files,
-        schemas=SCHEMAS,
     output:
         LAYOUT.report("privacy.json"),
     params:

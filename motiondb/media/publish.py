@@ -30,6 +30,7 @@ from PIL import Image
 
 from motiondb.errors import InputError
 from motiondb.files import sha256
+from motiondb.layout import video_name
 from motiondb.manifest import FileEntry, Manifest
 from motiondb.media import anonymise, video
 from motiondb.resources import default_config
@@ -47,11 +48,6 @@ class WebSettings:
     max_size_px: int = default_config()["video"]["max_size_px"]
     thumbnails: int = default_config()["video"]["thumbnails"]
     thumb_height_px: int = 90
-
-
-def video_name(path: str) -> str:
-    """Output name of a raw video (path relative to its motion folder)."""
-    return Path(path).with_suffix("").as_posix().replace("/", "_")
 
 
 def output_size(width: int, height: int, max_size_px: int) -> tuple[int, int]:

@@ -65,6 +65,7 @@ from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
 from motiondb.jsdata import as_script
+from motiondb.layout import RAW_PREFIX, Layout, raw_motion_file, video_name
 from motiondb.privacy import Gate, load_gate, require_clean
 from motiondb.raw.folder import SUBJECTS_DIR
 from motiondb.raw.loader import load_dataset_info
@@ -263,7 +264,7 @@ def _read_table(results: Path, name: str) -> pa.Table:
 
 
 def _public_raw(row: Mapping, raw: Path) -> Member:
-    source = published_source(raw, row["path"].removeprefix("raw/"))  # where its links lead
+    source = published_source(raw, row["path"].removeprefix(f"{RAW_PREFIX}/"))  # links followed
     member = file_member(row["path"], source)
     if (member.bytes, member.sha256) != (row["bytes"], row["sha256"]):
         raise InputError(source, "changed since the files table was built; rerun the workflow")
@@ -284,22 +285,21 @@ def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
     groups = []
     for motion, public in sorted((m["motion_id"], m["data_visibility"] == "public")
                                  for m in motions if m["status"] == "ok"):
-        folder = results / "motions" / motion
-        xml = folder / "motion.xml"
+        xml, web = Layout(results).mmm(motion), Layout(results).videos(motion)
         if not xml.exists():
             raise InputError(xml, "missing: the motion was ingested but not reconstructed")
         members = [file_member(f"motions/{motion}/motion.xml", xml)] if public else []
-        anonymised = (folder / "video").is_dir()
+        anonymised = web.is_dir()
         rows = sorted((r for r in files if r["motion_id"] == motion
-                       and r["path"].startswith("raw/") and r["visibility"] == "public"),
+                       and r["path"].startswith(f"{RAW_PREFIX}/")
+                       and r["visibility"] == "public"),
                       key=lambda r: r["path"])
         for row in rows:
             if not (anonymised and row["kind"] == "video"):
                 members.append(_public_raw(row, raw))
                 continue
-            relative = row["path"].removeprefix(f"raw/motions/{motion}/")
-            name = str(Path(relative).with_suffix("")).replace("/", "_")
-            video = folder / "video" / f"{name}.mp4"
+            listed = row["path"].removeprefix(raw_motion_file(motion, ""))
+            video = web / f"{video_name(listed)}.mp4"
             if video.is_file():
                 members.append(file_member(f"motions/{motion}/video/{video.name}", video))
         groups.append((motion, sorted(members, key=lambda m: m.path)))

@@ -18,7 +18,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
-from motiondb.layout import STAGES
+from motiondb.layout import DERIVED_PREFIX, STAGES
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (
@@ -92,7 +92,7 @@ def public_files(catalog: Catalog) -> list[dict]:
     for video in catalog.table("videos"):
         if video["visibility"] == "public" and video["status"] == "ok" and video["path"]:
             files.append({
-                "motion_id": video["motion_id"], "path": f"derived/{video['path']}",
+                "motion_id": video["motion_id"], "path": f"{DERIVED_PREFIX}/{video['path']}",
                 "kind": "video", "bytes": video["bytes"], "sha256": video["sha256"],
                 "visibility": "public", "originated_from": video["source"],
                 "sync_offset_s": video["sync_offset_s"], "camera": video["camera"],

@@ -65,7 +65,7 @@ from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
 from motiondb.jsdata import as_script
-from motiondb.layout import RAW_PREFIX, Layout, raw_motion_file, video_name
+from motiondb.layout import RAW_PREFIX, Layout, raw_path, video_name
 from motiondb.privacy import Gate, load_gate, require_clean
 from motiondb.raw.folder import SUBJECTS_DIR
 from motiondb.raw.loader import load_dataset_info
@@ -298,7 +298,7 @@ def motion_groups(results: Path, raw: Path) -> list[tuple[str, list[Member]]]:
             if not (anonymised and row["kind"] == "video"):
                 members.append(_public_raw(row, raw))
                 continue
-            listed = row["path"].removeprefix(raw_motion_file(motion, ""))
+            listed = row["path"].removeprefix(raw_path(f"motions/{motion}") + "/")
             video = web / f"{video_name(listed)}.mp4"
             if video.is_file():
                 members.append(file_member(f"motions/{motion}/video/{video.name}", video))

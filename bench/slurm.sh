@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# The workflow on a real SLURM (issue 16): start a single-node SLURM on this machine, run the
+# sample workflow (all + release) through profiles/slurm into OUT/slurm, run it locally (the
+# default profile) into OUT/local, compare every published file byte for byte (the DuckDB index
+# by motiondb.db.index.contents), print wall times and job counts, and stop the cluster.
+#
+#   bench/slurm.sh [OUT]       (default tmp/slurm; VENV=.venv names the virtualenv)
+#
+# Needs root (it runs munged, slurmctld and slurmd) and Debian's SLURM and MUNGE, which it does
+# not install: `apt-get install -y slurm-wlm munge`, as root. The daemons' key, state, logs and
+# socket stay in OUT/cluster; slurm.conf goes to /etc/slurm/ (the plugin's job steps drop
+# SLURM_CONF, so srun inside a job reads only the default path) and is removed at the end.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+die() { echo "bench/slurm.sh: $*" >&2; exit 2; }
+
+[[ $EUID -eq 0 ]] || die "needs root: it starts munged, slurmctld and slurmd"
+for tool in munged slurmctld slurmd sinfo srun squeue; do
+    command -v "$tool" >/dev/null || die "$tool not found: apt-get install -y slurm-wlm munge (as root)"
+done
+VENV=${VENV:-.venv}
+SNAKEMAKE=$VENV/bin/snakemake
+[[ -x $SNAKEMAKE ]] || die "$SNAKEMAKE not found: make setup (or VENV=path/to/venv)"
+OUT=$(realpath -m "${1:-tmp/slurm}")
+RUN=$OUT/cluster
+CONF=/etc/slurm/slurm.conf
+pgrep -x slurmctld >/dev/null && die "a slurmctld is already running on this machine"
+[[ -e $CONF ]] && die "$CONF exists: this machine has a SLURM of its own"
+rm -rf "$OUT/local" "$OUT/slurm" "$RUN"
+mkdir -p "$RUN/state" "$RUN/spool" "$RUN/jobs"
+chmod 700 "$RUN"
+# The release date is part of the archives: the same for both runs, even across midnight.
+export SOURCE_DATE_EPOCH=${SOURCE_DATE_EPOCH:-$(date +%s)}
+
+# --- the cluster: MUNGE with its own key and socket, one node with this machine's CPUs and memory
+stop() {
+    local daemon pid
+    for daemon in slurmd slurmctld munged; do
+        [[ -s $RUN/$daemon.pid ]] || continue
+        pid=$(cat "$RUN/$daemon.pid")
+        kill "$pid" 2>/dev/null || continue
+        while kill -0 "$pid" 2>/dev/null; do sleep 0.2; done
+    done
+    rm -f "$CONF"
+}
+trap stop EXIT
+head -c 1024 /dev/urandom >"$RUN/munge.key"
+chmod 400 "$RUN/munge.key"
+munged --force --socket="$RUN/munge.socket" --key-file="$RUN/munge.key" \
+    --pid-file="$RUN/munged.pid" --log-file="$RUN/munged.log" --seed-file="$RUN/munged.seed"
+mkdir -p "$(dirname "$CONF")"
+cat >"$CONF" <<EOF
+ClusterName=motiondb
+SlurmctldHost=$(hostname -s)
+SlurmUser=root
+AuthType=auth/munge
+AuthInfo=socket=$RUN/munge.socket
+StateSaveLocation=$RUN/state
+SlurmdSpoolDir=$RUN/spool
+SlurmctldPidFile=$RUN/slurmctld.pid
+SlurmdPidFile=$RUN/slurmd.pid
+SlurmctldLogFile=$RUN/slurmctld.log
+SlurmdLogFile=$RUN/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core_Memory
+# Memory requests are enforced: a job above its mem_mb is killed.
+JobAcctGatherType=jobacct_gather/linux
+JobAcctGatherFrequency=1
+JobAcctGatherParams=OverMemoryKill
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/filetxt
+JobCompLoc=$RUN/jobs.log
+# No accounting database: squeue reports finished jobs for an hour.
+MinJobAge=3600
+ReturnToService=2
+$(slurmd -C | head -1) State=UNKNOWN
+PartitionName=main Nodes=ALL Default=YES MaxTime=INFINITE State=UP
+EOF
+slurmctld
+slurmd
+for _ in $(seq 30); do
+    [[ $(sinfo -h -o %t 2>/dev/null) == idle ]] && break
+    sleep 1
+done
+sinfo
+[[ $(sinfo -h -o %t) == idle ]] || die "the node did not come up: see $RUN/slurmd.log, slurmctld.log"
+echo "srun hostname: $(srun -N1 -t 1 --mem 10 hostname)"
+
+# --- the two runs, one after the other (never both at once)
+run() {  # name, snakemake options...
+    local name=$1 start
+    shift
+    start=$(date +%s%N)
+    "$SNAKEMAKE" "$@" --config results="$OUT/$name" -- all release >"$OUT/$name.log" 2>&1 \
+        || die "the $name run failed: see $OUT/$name.log"
+    echo "$name $(( ($(date +%s%N) - start) / 1000000 ))" >>"$OUT/times"
+}
+rm -f "$OUT/times"
+run slurm --workflow-profile profiles/slurm --slurm-logdir "$RUN/jobs" \
+    --slurm-status-command squeue --slurm-init-seconds-before-status-checks 5
+run local
+stop
+trap - EXIT
+
+# --- figures and the comparison
+"$VENV/bin/python" - "$OUT" <<'EOF'
+import filecmp
+import re
+import sys
+from pathlib import Path
+
+from motiondb.db.index import contents
+
+out = Path(sys.argv[1])
+times = dict(line.split() for line in (out / "times").read_text().splitlines())
+for name in ("slurm", "local"):
+    steps = re.findall(r"(\d+) of \d+ steps \(100%\) done", (out / f"{name}.log").read_text())
+    print(f"{name}: {int(times[name]) / 1000:.0f} s wall, {steps[-1]} Snakemake jobs")
+print(f"SLURM jobs: {len((out / 'cluster' / 'jobs.log').read_text().splitlines())}")
+skip = {"logs", "benchmarks", ".motiondb.lock"}
+local, slurm = out / "local", out / "slurm"
+files = {p.relative_to(local) for p in local.rglob("*") if not p.is_dir()}
+files |= {p.relative_to(slurm) for p in slurm.rglob("*") if not p.is_dir()}
+files = sorted(f for f in files if f.parts[0] not in skip and f.name != ".motiondb.lock")
+differ = []
+for f in files:
+    a, b = local / f, slurm / f
+    if f.suffix == ".duckdb":
+        same = a.is_file() and b.is_file() and contents(a) == contents(b)
+    else:
+        same = a.is_file() and b.is_file() and filecmp.cmp(a, b, shallow=False)
+    if not same:
+        differ.append(f)
+print(f"compared {len(files)} files (index by contents; logs and benchmarks left out): "
+      f"{len(differ)} differ")
+for f in differ:
+    print(f"  differs: {f}")
+sys.exit(1 if differ else 0)
+EOF

@@ -118,7 +118,8 @@ times = dict(line.split() for line in (out / "times").read_text().splitlines())
 for name in ("slurm", "local"):
     steps = re.findall(r"(\d+) of \d+ steps \(100%\) done", (out / f"{name}.log").read_text())
     print(f"{name}: {int(times[name]) / 1000:.0f} s wall, {steps[-1]} Snakemake jobs")
-print(f"SLURM jobs: {len((out / 'cluster' / 'jobs.log').read_text().splitlines())}")
+jobs = (out / "cluster" / "jobs.log").read_text().splitlines()
+print(f"SLURM jobs of the workflow: {sum('Name=hostname ' not in job for job in jobs)}")
 skip = {"logs", "benchmarks", ".motiondb.lock"}
 local, slurm = out / "local", out / "slurm"
 files = {p.relative_to(local) for p in local.rglob("*") if not p.is_dir()}
@@ -127,13 +128,18 @@ files = sorted(f for f in files if f.parts[0] not in skip and f.name != ".motion
 differ = []
 for f in files:
     a, b = local / f, slurm / f
-    if f.suffix == ".duckdb":
-        same = a.is_file() and b.is_file() and contents(a) == contents(b)
+    if not (a.is_file() and b.is_file()):
+        same = False
+    elif f.suffix == ".duckdb":
+        same = contents(a) == contents(b)
+    elif f.name == "manifest.json":  # internal: names the raw files, in <results>/sample here
+        same = a.read_text().replace(str(local), "") == b.read_text().replace(str(slurm), "")
     else:
-        same = a.is_file() and b.is_file() and filecmp.cmp(a, b, shallow=False)
+        same = filecmp.cmp(a, b, shallow=False)
     if not same:
         differ.append(f)
-print(f"compared {len(files)} files (index by contents; logs and benchmarks left out): "
+print(f"compared {len(files)} files (index by contents, manifests but for the results folder "
+      "they name; logs and benchmarks left out): "
       f"{len(differ)} differ")
 for f in differ:
     print(f"  differs: {f}")

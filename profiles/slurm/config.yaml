@@ -1,9 +1,10 @@
 # Snakemake profile of the workflow on a SLURM cluster (snakemake-executor-plugin-slurm):
 #   snakemake --workflow-profile profiles/slurm [--slurm-... site options] [--config ...]
 # Every rule is one thread (libx264 and BLAS on one thread; numba is not parallel). Memory
-# (MB) and runtime (minutes) per rule are about 3× what each rule took on the 14-motion sample
-# (results/benchmarks/); the dataset-wide rules grow with the motion count, raise them for
-# large datasets (--set-resources tables:mem_mb=...). A job above its memory is killed.
+# (MB) and runtime (minutes) per rule are well above what each rule took on the 14-motion sample
+# (results/benchmarks/: at most 410 MB, 1 minute); the dataset-wide rules grow with the motion
+# count, raise them for large datasets (--set-resources tables:mem_mb=...). SLURM may kill a
+# job above its memory.
 # One motion's four stages run as one SLURM job (group "motion"), so a motion costs one
 # submission and one Snakemake start-up instead of four.
 executor: slurm

@@ -238,33 +238,67 @@ def _jacobian(
 
 
 @numba.njit(cache=True)
-def _cholesky_solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Solve a·x = b for symmetric positive definite a; (x, False) when a is not PD."""
+def _column_ancestors(parent: Arr, columns: Arr) -> Arr:
+    """Per coordinate in ``columns`` (ascending), the indices into ``columns`` of the other
+    coordinates on its path to the root, descending (-1 padded)."""
+    n = columns.shape[0]
+    position = np.full(parent.shape[0], -1, dtype=np.int64)
+    for c in range(n):
+        position[columns[c]] = c
+    out = np.full((n, max(n - 1, 1)), -1, dtype=np.int64)
+    for c in range(n):
+        count = 0
+        joint = parent[columns[c]]
+        while joint >= 0:
+            if position[joint] >= 0:
+                out[c, count] = position[joint]
+                count += 1
+            joint = parent[joint]
+    return out
+
+
+@numba.njit(cache=True)
+def _tree_cholesky_solve(a: Arr, b: Arr, ancestors: Arr) -> tuple[Arr, bool]:
+    """Solve a·x = b for symmetric positive definite a whose entry (i, j) is zero unless one
+    of i, j is an ancestor of the other (a Gauss–Newton Hessian of a kinematic tree, ancestors
+    at lower indices); (x, False) when a is not PD.
+
+    a = U·Uᵀ with U upper triangular, eliminated from the leaves to the root: eliminating a
+    coordinate only couples its ancestors, which already are, so U keeps the pattern of a and
+    the work is Σ (number of ancestors)² instead of n³/6. ``a`` is overwritten.
+    """
     n = a.shape[0]
-    low = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            s = a[i, j]
-            for k in range(j):
-                s -= low[i, k] * low[j, k]
-            if i == j:
-                if s <= 0.0:
-                    return np.zeros(n), False
-                low[i, i] = np.sqrt(s)
-            else:
-                low[i, j] = s / low[j, j]
-    y = np.empty(n)
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= low[i, k] * y[k]
-        y[i] = s / low[i, i]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, n):
-            s -= low[k, i] * x[k]
-        x[i] = s / low[i, i]
+    x = b.copy()
+    for j in range(n - 1, -1, -1):  # U column j, the Schur update of its ancestors; U·y = b
+        if a[j, j] <= 0.0:
+            return np.zeros(n), False
+        pivot = np.sqrt(a[j, j])
+        a[j, j] = pivot
+        for p in range(ancestors.shape[1]):
+            i = ancestors[j, p]
+            if i < 0:
+                break
+            a[j, i] /= pivot  # U[i, j], stored in the lower triangle
+        x[j] /= pivot
+        for p in range(ancestors.shape[1]):
+            i = ancestors[j, p]
+            if i < 0:
+                break
+            u = a[j, i]
+            x[i] -= u * x[j]
+            for r in range(p, ancestors.shape[1]):
+                k = ancestors[j, r]
+                if k < 0:
+                    break
+                a[i, k] -= u * a[j, k]  # i > k: the lower triangle
+    for j in range(n):  # Uᵀ·x = y
+        s = x[j]
+        for p in range(ancestors.shape[1]):
+            i = ancestors[j, p]
+            if i < 0:
+                break
+            s -= a[j, i] * x[i]
+        x[j] = s / a[j, j]
     return x, True
 
 
@@ -340,6 +374,8 @@ def lm_solve(
     best_g, gradient = np.zeros(n), np.zeros(n)
     frames_r = np.empty((chain_arrays[0].shape[0], 3, 3))
     frames_p = np.empty((chain_arrays[0].shape[0], 3))
+    system, factor, rhs = np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    ancestors = _column_ancestors(chain_arrays[0], columns)
     damping = 1e-3
     done = 0
     for _ in range(max_iterations):
@@ -359,27 +395,21 @@ def lm_solve(
             damping *= 10.0
             if damping > 1e8:
                 break
-        free = np.empty(n, dtype=np.int64)
-        nfree = 0
+        system[:] = best_h
         for c in range(n):
+            rhs[c] = best_g[c]
+            system[c, c] *= 1.0 + damping  # Marquardt: damp the diagonal
+        for c in range(n):  # a variable held at its bound: a unit row and column, no step
             x = best_q[columns[c]]
-            g = best_g[c]
-            if not ((x <= lower[c] and g < 0.0) or (x >= upper[c] and g > 0.0)):
-                free[nfree] = c
-                nfree += 1
-        system = np.empty((nfree, nfree))
-        rhs = np.empty(nfree)
-        for a in range(nfree):
-            rhs[a] = best_g[free[a]]
-            for b in range(nfree):
-                system[a, b] = best_h[free[a], free[b]]
-            system[a, a] *= 1.0 + damping  # Marquardt: damp the diagonal
-        solution, ok = _cholesky_solve(system, rhs)
+            if (x <= lower[c] and best_g[c] < 0.0) or (x >= upper[c] and best_g[c] > 0.0):
+                system[c, :] = 0.0
+                system[:, c] = 0.0
+                system[c, c] = 1.0
+                rhs[c] = 0.0
+        factor[:] = system
+        step, ok = _tree_cholesky_solve(factor, rhs, ancestors)
         if not ok:  # not positive definite (too few markers for these coordinates)
-            solution = np.linalg.lstsq(system, rhs)[0]
-        step = np.zeros(n)
-        for a in range(nfree):
-            step[free[a]] = solution[a]
+            step = np.linalg.lstsq(system, rhs)[0]
         q[:] = best_q
         largest = 0.0
         for c in range(n):

@@ -28,6 +28,7 @@ from motiondb.errors import MotionDBError
 from motiondb.resources import default_config
 
 SOLVERS = ("lm", "subplex")
+WARM_STARTS = ("previous", "velocity")
 _TRUNK_PREFIXES = ("BP", "BT", "LH", "RH")
 
 
@@ -46,6 +47,7 @@ class IKOptions:
     cost_tolerance: float = 1e-4
     min_markers_fraction: float = 0.5
     reinit_gap_s: float = 0.25
+    warm_start: str = "velocity"  # previous: the last fitted pose; velocity: extrapolated
     subplex_max_evaluations: int = 20000
     subplex_xtol: float = 1e-5
 
@@ -96,6 +98,11 @@ class Solver:
         if self.options.solver not in SOLVERS:
             raise MotionDBError(
                 f"unknown IK solver {self.options.solver!r}; known: {', '.join(SOLVERS)}"
+            )
+        if self.options.warm_start not in WARM_STARTS:
+            raise MotionDBError(
+                f"unknown IK warm start {self.options.warm_start!r}; "
+                f"known: {', '.join(WARM_STARTS)}"
             )
         self.chain = Chain.from_kinematics(kin)
         self._chain_arrays = self.chain.arrays()
@@ -225,6 +232,13 @@ class Solver:
 
     # --- a trajectory ------------------------------------------------------------------------
 
+    def predict(self, before: np.ndarray, last: np.ndarray) -> np.ndarray:
+        """Warm start for the frame after two consecutive fits: constant velocity,
+        ``last + (last − before)``, with the active joints clipped to their limits."""
+        q = 2.0 * last - before
+        q[self.active] = np.clip(q[self.active], self.lower, self.upper)
+        return q
+
     def fit(self, markers: np.ndarray, rate_hz: float) -> FrameFit:
         """Fit every frame of ``markers`` (n, n_markers, 3; NaN = missing), in the model's
         marker order."""
@@ -245,7 +259,11 @@ class Solver:
                 continue
             if previous is not None and (k - last_fit) / rate_hz > self.options.reinit_gap_s:
                 previous = None
-            q, iterations[k] = self.solve_frame(markers[k], visible, previous)
+            start = previous
+            if previous is not None and self.options.warm_start == "velocity" and k >= 2 \
+                    and last_fit == k - 1 and np.isfinite(q_out[k - 2, 0]):
+                start = self.predict(q_out[k - 2], previous)
+            q, iterations[k] = self.solve_frame(markers[k], visible, start)
             if q is None:
                 continue
             q_out[k] = q

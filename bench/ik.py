@@ -16,6 +16,12 @@ For each dataset, every method fits the same frames on the same scaled MMM model
   on exactly those frames for the comparison.
 - ``mmmtools``: on the real KIT data, MMMTools' own joint angles (the error baseline).
 
+Whole recordings (every frame of the real CMU/HDM05, Plug-in Gait and KIT files): ``lm`` with
+its tracking warm start (``IKOptions.warm_start="velocity"``: a constant-velocity prediction of
+the pose and the damping carried over) against the previous-pose warm start (``"previous"``),
+both in this process: frames per CPU-second, LM iterations per frame, mean and 95th-percentile
+per-frame marker error, and the largest joint-angle difference between the two fits.
+
 Every error is computed the same way, with MotionDB's forward kinematics of the method's
 configurations against the observed markers: per frame the mean marker distance, then the mean
 over frames ("mean") and the largest per-frame mean ("worst frame"). On synthetic data the joint
@@ -69,6 +75,10 @@ WHOLEBODY = (  # file in c3d/wholebody/, marker set
     ("135_02.c3d", "cmu"),
     ("kinematics_tennis_serve.c3d", "plugin_gait"),
 )
+KIT_WHOLE = (  # file under mmm/, subject motion: whole recordings
+    (KIT_FILE, KIT_MOTION),
+    ("mmm/kit-bimanual/Pour_files_motions_2967_Pour1_cs_ms_0_20l_04.xml", "true_1480"),
+)
 OPENSIM_ACCURACY = 1e-5
 CALIBRATION_FRAMES = 20
 
@@ -80,6 +90,8 @@ TARGET_LM_FPS = 2000.0
 TARGET_SUBPLEX_RATIO = 50.0
 TARGET_OPENSIM_RATIO = 10.0
 TARGET_RMS_DEG = 1.0
+TARGET_WHOLE_FPS = 3000.0
+TARGET_WHOLE_ERROR = 0.01  # relative change of the mean marker error against the baseline
 
 
 # --- data -----------------------------------------------------------------------------------
@@ -170,11 +182,11 @@ def _synthetic_cases(root: Path, frames: int) -> list[Case]:
     return cases
 
 
-def _kit_case(frames: int) -> Case | str:
-    path = SHARED_DATA / KIT_FILE
+def _kit_case(frames: int, file: str = KIT_FILE, name: str = KIT_MOTION) -> Case | str:
+    path = SHARED_DATA / file
     if not path.is_file():
         return f"n/a: {path} not found"
-    motion = next(m for m in read_mmm(path) if m.name == KIT_MOTION)
+    motion = next(m for m in read_mmm(path) if m.name == name)
     marker_set = load_marker_sets()["kit"]
     kin = build(scale(load_model(), motion.height_m, motion.mass_kg), marker_set)
     markers = motion.markers_m[:, [motion.marker_names.index(n) for n in kin.marker_names]]
@@ -187,7 +199,7 @@ def _kit_case(frames: int) -> Case | str:
     n = min(frames, len(markers), len(reference))
     rate = 1.0 / float(np.median(np.diff(motion.marker_times_s)))
     return Case(
-        f"KIT {KIT_MOTION}",
+        f"KIT {name}",
         "kit",
         kin,
         marker_set,
@@ -559,6 +571,140 @@ def run_case(case: Case, args: argparse.Namespace, subplex: bool, report: Report
         )
 
 
+# --- whole recordings -----------------------------------------------------------------------
+
+
+@dataclass
+class WholeFit:
+    """``lm`` on every frame of a recording with one tracking warm start."""
+
+    seconds: float
+    fitted: int
+    iterations: float  # mean LM iterations per fitted frame
+    mean_mm: float  # mean over frames of the per-frame mean marker error
+    p95_mm: float  # 95th percentile over frames of the per-frame mean marker error
+    q: np.ndarray
+
+    @property
+    def fps(self) -> float:
+        """Fitted frames per CPU-second."""
+        return self.fitted / self.seconds
+
+
+@dataclass
+class WholeRow:
+    """A whole recording fitted with the previous-pose warm start and with the prediction."""
+
+    dataset: str
+    frames: int
+    speed: float  # 99th percentile of the markers' speed (m/s): how fast the motion is
+    baseline: WholeFit
+    predicted: WholeFit
+
+    @property
+    def max_dq_rad(self) -> float:
+        """Largest joint-angle difference between the two fits (active joints, rad)."""
+        return float(np.nanmax(np.abs(self.predicted.q - self.baseline.q)[:, 6:]))
+
+
+def fit_whole(case: Case, warm_start: str, repeats: int) -> WholeFit:
+    """``lm`` with ``warm_start`` on all of ``case``'s frames; time: median of ``repeats``."""
+    ik = Solver(case.kin, IKOptions(joint_set=JOINT_SET, warm_start=warm_start))
+    times = []
+    for _ in range(repeats):
+        start = CLOCK()
+        fit = ik.fit(case.markers, case.rate_hz)
+        times.append(CLOCK() - start)
+    ok = fit.fitted
+    return WholeFit(
+        statistics.median(times),
+        int(ok.sum()),
+        float(fit.iterations[ok].mean()),
+        float(np.mean(fit.mean_error_m[ok])) * 1e3,
+        float(np.percentile(fit.mean_error_m[ok], 95)) * 1e3,
+        np.where(ok[:, None], fit.q[:, ik.active], np.nan),
+    )
+
+
+def marker_speed(markers: np.ndarray, rate_hz: float) -> float:
+    """99th percentile over markers and frames of the marker speed (m/s)."""
+    speed = np.linalg.norm(np.diff(markers, axis=0), axis=2) * rate_hz
+    return float(np.nanpercentile(speed, 99))
+
+
+def whole_cases() -> list[Case | tuple[str, str]]:
+    """Every frame of the real recordings (or a name and why it is missing)."""
+    cases: list[Case | tuple[str, str]] = []
+    for file, set_name in WHOLEBODY:
+        case = _wholebody_case(file, set_name, sys.maxsize)
+        cases.append(case if isinstance(case, Case) else (f"{Path(file).stem} ({set_name})", case))
+    for file, name in KIT_WHOLE:
+        case = _kit_case(sys.maxsize, file, name)
+        cases.append(case if isinstance(case, Case) else (f"KIT {name}", case))
+    return cases
+
+
+def run_whole(repeats: int) -> tuple[list[WholeRow], list[str]]:
+    """Both warm starts on every whole recording; rows and lines for missing data."""
+    rows, missing = [], []
+    for case in whole_cases():
+        if not isinstance(case, Case):
+            missing.append(f"- {case[0]}: {case[1]}")
+            continue
+        speed = marker_speed(case.markers, case.rate_hz)
+        print(f"{case.name} (whole): {len(case.markers)} frames, p99 marker speed {speed:.2f} m/s",
+              flush=True)
+        Solver(case.kin).fit(case.markers[:3], case.rate_hz)  # kernels compiled or loaded
+        baseline = fit_whole(case, "previous", repeats)
+        predicted = fit_whole(case, "velocity", repeats)
+        for label, run in (("previous", baseline), ("velocity", predicted)):
+            print(f"  {label:<9} {run.fps:7.0f} frames/s  {run.iterations:5.2f} iterations/frame"
+                  f"  mean {run.mean_mm:.3f} mm  p95 {run.p95_mm:.3f} mm", flush=True)
+        rows.append(WholeRow(case.name, len(case.markers), speed, baseline, predicted))
+    return rows, missing
+
+
+def whole_table(rows: Sequence[WholeRow]) -> list[str]:
+    """The whole-recording figures as a Markdown table, previous-pose warm start → prediction."""
+    lines = [
+        "| recording | frames | fitted | p99 marker speed (m/s) | frames/s | speed-up "
+        "| iterations/frame | mean (mm) | p95 (mm) | max Δ joint (rad) |",
+        "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|",
+    ]
+    for r in rows:
+        b, p = r.baseline, r.predicted
+        lines.append(
+            f"| {r.dataset} | {r.frames} | {p.fitted} | {r.speed:.2f} "
+            f"| {b.fps:.0f} → {p.fps:.0f} | {p.fps / b.fps:.2f}× "
+            f"| {b.iterations:.2f} → {p.iterations:.2f} | {b.mean_mm:.3f} → {p.mean_mm:.3f} "
+            f"| {b.p95_mm:.3f} → {p.p95_mm:.3f} | {r.max_dq_rad:.3f} |"
+        )
+    if rows:
+        frames = sum(r.predicted.fitted for r in rows)
+        before = frames / sum(r.baseline.seconds for r in rows)
+        after = frames / sum(r.predicted.seconds for r in rows)
+        lines.append(f"| all | {sum(r.frames for r in rows)} | {frames} | | {before:.0f} → "
+                     f"{after:.0f} | {after / before:.2f}× | | | | |")
+    return lines
+
+
+def whole_targets(rows: Sequence[WholeRow]) -> tuple[list[str], bool]:
+    """PASS/MISS lines of the whole-recording targets; whether all pass."""
+    lines, passed = [], True
+    for r in rows:
+        change = r.predicted.mean_mm / r.baseline.mean_mm - 1.0
+        for name, ok, measured in (
+            (f"lm ≥ {TARGET_WHOLE_FPS:g} frames/s per core, whole {r.dataset}",
+             r.predicted.fps >= TARGET_WHOLE_FPS, f"{r.predicted.fps:.0f} frames/s"),
+            (f"mean marker error within {TARGET_WHOLE_ERROR:.0%} of the previous-pose warm start, "
+             f"whole {r.dataset}", abs(change) <= TARGET_WHOLE_ERROR,
+             f"{r.predicted.mean_mm:.3f} vs {r.baseline.mean_mm:.3f} mm ({change:+.2%})"),
+        ):
+            passed = passed and ok
+            lines.append(f"| {name} | {measured} | {'PASS' if ok else 'MISS'} |")
+    return lines, passed
+
+
 # --- report ---------------------------------------------------------------------------------
 
 
@@ -691,6 +837,27 @@ def _environment(pinning: str) -> list[str]:
     ]
 
 
+def _run_slices(args: argparse.Namespace, report: Report) -> None:
+    """Every method on the first ``args.frames`` frames of every dataset."""
+    with tempfile.TemporaryDirectory(prefix="bench-sample-") as tmp:
+        cases: list[Case | tuple[str, str]] = list(_synthetic_cases(Path(tmp), args.frames))
+        kit = _kit_case(args.frames)
+        cases.append(kit if isinstance(kit, Case) else (f"KIT {KIT_MOTION}", kit))
+        for file, set_name in WHOLEBODY:
+            case = _wholebody_case(file, set_name, args.frames)
+            name = f"{Path(file).stem} ({set_name})"
+            cases.append(case if isinstance(case, Case) else (name, case))
+        groups_with_subplex: set[str] = set()
+        for case in cases:
+            if not isinstance(case, Case):
+                report.rows.append(Result(case[0], "all", note=case[1]))
+                print(f"{case[0]}: {case[1]}", flush=True)
+                continue
+            subplex = args.subplex_all or case.group not in groups_with_subplex
+            groups_with_subplex.add(case.group)
+            run_case(case, args, subplex, report)
+
+
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     """Run the IK benchmark; print the table, ratios and targets, and write them to a file."""
     parser = argparse.ArgumentParser(prog="python -m bench ik", description=__doc__.split("\n")[0])
@@ -712,32 +879,22 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     )
     parser.add_argument("--repeats", type=int, default=3, help="lm timing runs (median)")
     parser.add_argument("--no-opensim", action="store_true", help="skip OpenSim")
+    whole = parser.add_mutually_exclusive_group()
+    whole.add_argument("--no-whole", action="store_true", help="skip the whole recordings")
+    whole.add_argument(
+        "--whole-only", action="store_true", help="only the whole recordings (warm starts)"
+    )
     parser.add_argument("--strict", action="store_true", help="exit 1 when a target is missed")
     parser.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "ik.md")
     args = parser.parse_args(list(argv))
 
     began, began_cpu = time.perf_counter(), time.process_time()
     report = Report()
-    with tempfile.TemporaryDirectory(prefix="bench-sample-") as tmp:
-        cases: list[Case | tuple[str, str]] = list(_synthetic_cases(Path(tmp), args.frames))
-        kit = _kit_case(args.frames)
-        cases.append(kit if isinstance(kit, Case) else (f"KIT {KIT_MOTION}", kit))
-        for file, set_name in WHOLEBODY:
-            case = _wholebody_case(file, set_name, args.frames)
-            name = f"{Path(file).stem} ({set_name})"
-            cases.append(case if isinstance(case, Case) else (name, case))
-        groups_with_subplex: set[str] = set()
-        for case in cases:
-            if not isinstance(case, Case):
-                report.rows.append(Result(case[0], "all", note=case[1]))
-                print(f"{case[0]}: {case[1]}", flush=True)
-                continue
-            subplex = args.subplex_all or case.group not in groups_with_subplex
-            groups_with_subplex.add(case.group)
-            run_case(case, args, subplex, report)
+    whole_rows, whole_missing = ([], []) if args.no_whole else run_whole(args.repeats)
+    if not args.whole_only:
+        _run_slices(args, report)
     elapsed, elapsed_cpu = time.perf_counter() - began, time.process_time() - began_cpu
 
-    target_lines, passed = targets(report)
     text = [
         "# Inverse-kinematics benchmark",
         "",
@@ -746,25 +903,51 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         f"- total run time {elapsed:.0f} s wall, {elapsed_cpu:.0f} s CPU; load average at the end "
         + " / ".join(f"{v:.1f}" for v in os.getloadavg())
         + " (1 / 5 / 15 min)",
-        "",
-        *table(report),
-        "",
-        "## Targets (all measured in this run)",
-        "",
-        *target_lines,
-        "",
-        "## Datasets",
-        "",
-        *(f"- {note}" for note in report.notes),
-        "",
-        "Rates: fitted frames per CPU-second (= per core) of fitting alone, in one single-threaded "
-        "process pinned to one core. lm rows: median of "
-        f"{args.repeats} runs; lm rows marked 'first N' fit the same frames as subplex or "
-        "OpenSim, for the ratios. OpenSim: InverseKinematicsTool.run() time of its frames minus "
-        "a 1-frame run (model loading, initSystem and first assembly excluded); coordinates "
-        f"outside joint set `{JOINT_SET}` locked; root default pose = lm's initial pelvis fit. "
-        "Errors of every method from MotionDB's forward kinematics on the same model.",
     ]
+    passed = True
+    if not args.no_whole:
+        lines, passed = whole_targets(whole_rows)
+        text += [
+            "",
+            "## Whole recordings: warm start from the previous pose → predicted",
+            "",
+            *whole_table(whole_rows),
+            *whole_missing,
+            "",
+            "| target | measured | result |",
+            "|---|---|---|",
+            *lines,
+            "",
+            "Every frame of each recording, lm (joint set "
+            f"`{JOINT_SET}`), median of {args.repeats} runs per warm start; errors per frame "
+            "(mean over the visible markers), then their mean and 95th percentile over frames.",
+        ]
+    if not args.whole_only:
+        target_lines, slices_passed = targets(report)
+        passed = passed and slices_passed
+        text += [
+            "",
+            "## Slices: every method",
+            "",
+            *table(report),
+            "",
+            "## Targets (all measured in this run)",
+            "",
+            *target_lines,
+            "",
+            "## Datasets",
+            "",
+            *(f"- {note}" for note in report.notes),
+            "",
+            "Rates: fitted frames per CPU-second (= per core) of fitting alone, in one "
+            "single-threaded process pinned to one core. lm rows: median of "
+            f"{args.repeats} runs; lm rows marked 'first N' fit the same frames as subplex or "
+            "OpenSim, for the ratios. OpenSim: InverseKinematicsTool.run() time of its frames "
+            "minus a 1-frame run (model loading, initSystem and first assembly excluded); "
+            f"coordinates outside joint set `{JOINT_SET}` locked; root default pose = lm's "
+            "initial pelvis fit. Errors of every method from MotionDB's forward kinematics on "
+            "the same model.",
+        ]
     print()
     print("\n".join(text))
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -75,17 +75,17 @@ def test_lm_kernel_recovers_a_pose_within_bounds(kin: Kinematics) -> None:
     truth[columns[6:]] = np.clip(0.3 * np.sin(np.arange(24)), lower[6:], upper[6:])
     target = chain.positions(truth)
     rows = np.arange(len(target))
-    q, iterations = lm_solve(
+    q, iterations, _ = lm_solve(
         chain.arrays(), kin.neutral(), columns, chain.marker_columns(columns), rows, target,
-        np.ones(len(rows)), np.zeros(len(columns)), lower, upper, 100, 1e-10, 1e-12,
+        np.ones(len(rows)), np.zeros(len(columns)), lower, upper, 100, 1e-10, 1e-12, 1e-3,
     )
     assert iterations > 1
     assert np.abs(chain.positions(q) - target).max() < 1e-6
     # a bound the markers would pull past holds
     upper = upper.copy()
     upper[2] = truth[2] - 0.05
-    q, _ = lm_solve(
+    q, _, _ = lm_solve(
         chain.arrays(), kin.neutral(), columns, chain.marker_columns(columns), rows, target,
-        np.ones(len(rows)), np.zeros(len(columns)), lower, upper, 100, 1e-10, 1e-12,
+        np.ones(len(rows)), np.zeros(len(columns)), lower, upper, 100, 1e-10, 1e-12, 1e-3,
     )
     assert q[2] == pytest.approx(upper[2])

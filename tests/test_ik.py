@@ -199,3 +199,42 @@ def test_subject_calibration_switch_in_reconstruction(sample_dataset: Path) -> N
     assert {r["quantity"] for r in rows} == {"error_before_m", "error_after_m", "segment_scale",
                                              "marker_shift_m"}
     assert np.nanmean(calibrated.fit.mean_error_m) < 0.001
+
+
+def _fast_motion(kin, solver: Solver, frames: int, rate_hz: float) -> np.ndarray:
+    """A fast synthetic motion: every joint swings at 2 Hz over half its range, the root runs
+    at 3 m/s and turns at 1 turn/s."""
+    t = np.arange(frames)[:, None] / rate_hz
+    lower, upper = np.maximum(solver.lower[6:], -1.5), np.minimum(solver.upper[6:], 1.5)
+    phase = np.linspace(0.0, 2 * np.pi, lower.size, endpoint=False)
+    q = np.tile(kin.neutral(), (frames, 1))
+    q[:, solver.active[6:]] = (lower + upper) / 2 + (upper - lower) / 4 * np.sin(
+        2 * np.pi * 2.0 * t + phase)
+    q[:, 0] = 3.0 * t[:, 0]
+    q[:, 2] = 1.0
+    q[:, 3] = 2 * np.pi * t[:, 0]
+    return q
+
+
+@pytest.mark.parametrize("height_m", [1.7, 1.8])  # the markers' subject is 1.7 m
+def test_predicted_warm_start_cuts_iterations_and_keeps_the_error(height_m: float) -> None:
+    """Constant-velocity prediction and carried damping against the previous pose, on a fast
+    motion with 0.5 mm noise; on a model 6 % too tall the residuals are large (real data)."""
+    marker_set = load_marker_sets()["kit"]
+    truth_kin = build(scale(load_model(), 1.7, 65.0), marker_set)
+    kin = build(scale(load_model(), height_m, 65.0), marker_set)
+    truth = _fast_motion(truth_kin, Solver(truth_kin), 60, 100.0)
+    rng = np.random.default_rng(3)
+    markers = synthetic.markers_of(truth_kin, truth) + rng.normal(0, 5e-4, (60, 53, 3))
+    fits = {w: Solver(kin, IKOptions(warm_start=w)).fit(markers, 100.0)
+            for w in ("previous", "velocity")}
+    before, after = fits["previous"], fits["velocity"]
+    assert before.fitted.all() and after.fitted.all()
+    tracked = slice(2, None)  # frame 0 is a cold start, frame 1 has no velocity yet
+    assert after.iterations[tracked].mean() < 0.85 * before.iterations[tracked].mean()
+    mean_before, mean_after = np.mean(before.mean_error_m), np.mean(after.mean_error_m)
+    assert mean_after < mean_before * 1.01
+    if height_m == 1.7:
+        assert mean_after < 1e-3
+    with pytest.raises(MotionDBError, match="unknown IK warm start"):
+        Solver(kin, IKOptions(warm_start="magic"))

@@ -357,12 +357,13 @@ def _linearise(
 def lm_solve(
     chain_arrays: tuple[Arr, ...], q0: Arr, columns: Arr, chains: Arr, rows: Arr, target: Arr,
     sqrt_w: Arr, prior: Arr, lower: Arr, upper: Arr, max_iterations: int,
-    step_tolerance: float, cost_tolerance: float,
-) -> tuple[Arr, int]:
+    step_tolerance: float, cost_tolerance: float, damping: float,
+) -> tuple[Arr, int, float]:
     """Bounded Levenberg–Marquardt on q[columns] (see :meth:`motiondb.recon.ik.Solver.solve_lm`).
 
     ``rows`` are the visible markers, ``target`` their observed positions (len(rows), 3),
-    ``sqrt_w`` their square-root weights. Returns (q, iterations done).
+    ``sqrt_w`` their square-root weights, ``damping`` Marquardt's initial λ. ``columns`` are
+    ascending (a joint's parent before it). Returns (q, iterations done, λ at the end).
     """
     n = columns.shape[0]
     q = q0.copy()
@@ -376,7 +377,6 @@ def lm_solve(
     frames_p = np.empty((chain_arrays[0].shape[0], 3))
     system, factor, rhs = np.empty((n, n)), np.empty((n, n)), np.empty(n)
     ancestors = _column_ancestors(chain_arrays[0], columns)
-    damping = 1e-3
     done = 0
     for _ in range(max_iterations):
         done += 1
@@ -418,5 +418,5 @@ def lm_solve(
             largest = max(largest, abs(step[c]))
         predicted = best_g @ step - 0.5 * step @ (best_h @ step)
         if largest < step_tolerance or predicted < cost_tolerance * best_cost:
-            return q, done  # the last step is too small to be worth checking
-    return best_q, done
+            return q, done, damping  # the last step is too small to be worth checking
+    return best_q, done, damping

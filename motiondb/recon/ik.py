@@ -5,7 +5,8 @@ active joints), with joint limits as box constraints; markers missing in a frame
 the sum. Two solvers:
 
 - ``lm`` (default): bounded Levenberg–Marquardt with the analytic marker Jacobian, warm-started
-  from the previous frame; variables at a bound whose step points outward are held there.
+  from a constant-velocity prediction of the frame from the two before; variables at a bound
+  whose step points outward are held there.
 - ``subplex``: NLopt's LN_SBPLX (derivative-free), the seed paper's method, kept as reference.
 
 The first frame, and every frame after a gap longer than ``reinit_gap_s``, starts from a rigid
@@ -30,6 +31,8 @@ from motiondb.resources import default_config
 SOLVERS = ("lm", "subplex")
 WARM_STARTS = ("previous", "velocity")
 _TRUNK_PREFIXES = ("BP", "BT", "LH", "RH")
+INITIAL_DAMPING = 1e-3  # Marquardt's λ (the diagonal scaled by 1 + λ) of a cold start
+MAX_CARRIED_DAMPING = 1.0
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,7 @@ class IKOptions:
     cost_tolerance: float = 1e-4
     min_markers_fraction: float = 0.5
     reinit_gap_s: float = 0.25
-    warm_start: str = "velocity"  # previous: the last fitted pose; velocity: extrapolated
+    warm_start: str = "velocity"  # see Solver.fit
     subplex_max_evaluations: int = 20000
     subplex_xtol: float = 1e-5
 
@@ -127,6 +130,7 @@ class Solver:
         neutral = kin.neutral()
         neutral[:6] = 0.0
         self.pelvis_local = self.chain.positions(neutral)[self.pelvis_markers]
+        self.last_damping = INITIAL_DAMPING
         self._marker_columns = {
             "all": self.chain.marker_columns(self.active),
             "trunk": self.chain.marker_columns(self.active[self.trunk]),
@@ -159,13 +163,15 @@ class Solver:
         visible: np.ndarray,
         trunk_only: bool = False,
         iterations: int | None = None,
+        damping: float = INITIAL_DAMPING,
     ) -> tuple[np.ndarray, int]:
         """Bounded Levenberg–Marquardt from q0 on the active coordinates (or only the root
         and trunk ones), in the compiled kernel :func:`motiondb.body.chain.lm_solve`.
 
         One linearisation per iteration: the pass that evaluates a step also linearises for
-        the next; a step that raises the cost is undone and the damping increased. Variables
-        at a bound whose gradient points outward are held there for the step.
+        the next; a step that raises the cost is undone and the damping increased, one that
+        lowers it divides the damping by 3. Variables at a bound whose gradient points outward
+        are held there for the step. The damping it ends with is kept in ``last_damping``.
         """
         if trunk_only:
             columns, chains = self.active[self.trunk], self._marker_columns["trunk"]
@@ -175,11 +181,11 @@ class Solver:
             lower, upper = self.lower, self.upper
         rows = np.flatnonzero(visible)
         prior = np.where(columns >= 6, self.options.regularisation, 0.0)
-        q, done = lm_solve(
+        q, done, self.last_damping = lm_solve(
             self._chain_arrays, np.asarray(q0, dtype=float), columns, chains, rows,
             np.ascontiguousarray(observed[rows]), self._sqrt_weights[rows], prior, lower, upper,
             iterations or self.options.max_iterations, self.options.step_tolerance,
-            self.options.cost_tolerance,
+            self.options.cost_tolerance, damping,
         )
         return q, int(done)
 
@@ -213,9 +219,14 @@ class Solver:
         return q, evaluations
 
     def solve_frame(
-        self, observed: np.ndarray, visible: np.ndarray, previous: np.ndarray | None
+        self,
+        observed: np.ndarray,
+        visible: np.ndarray,
+        previous: np.ndarray | None,
+        damping: float = INITIAL_DAMPING,
     ) -> tuple[np.ndarray | None, int]:
-        """Fit one frame; ``previous`` is the warm start (None: initialise from the pelvis)."""
+        """Fit one frame; ``previous`` is the warm start (None: initialise from the pelvis),
+        ``damping`` LM's initial damping from it."""
         start = previous
         if start is None:
             start = self.initial_pose(observed, visible)
@@ -228,7 +239,7 @@ class Solver:
             start = q  # both solvers share the initialisation; subplex then tracks on its own
         if self.options.solver == "subplex":
             return self.solve_subplex(start, observed, visible)
-        return self.solve_lm(start, observed, visible)
+        return self.solve_lm(start, observed, visible, damping=damping)
 
     # --- a trajectory ------------------------------------------------------------------------
 
@@ -241,7 +252,14 @@ class Solver:
 
     def fit(self, markers: np.ndarray, rate_hz: float) -> FrameFit:
         """Fit every frame of ``markers`` (n, n_markers, 3; NaN = missing), in the model's
-        marker order."""
+        marker order.
+
+        Tracking warm start (``IKOptions.warm_start``): ``previous`` starts each frame from the
+        last fitted pose with LM's initial damping; ``velocity`` (default) from the pose
+        :meth:`predict` extrapolates from the two frames before (the last pose if either was
+        not fitted) and the damping LM last accepted a step with, so frames of large residuals
+        (a model that does not fit the subject) do not repeat the same rejected steps.
+        """
         n, m = markers.shape[:2]
         if m != len(self.kin.marker_names):
             raise MotionDBError(f"expected {len(self.kin.marker_names)} marker columns, got {m}")
@@ -259,11 +277,13 @@ class Solver:
                 continue
             if previous is not None and (k - last_fit) / rate_hz > self.options.reinit_gap_s:
                 previous = None
-            start = previous
-            if previous is not None and self.options.warm_start == "velocity" and k >= 2 \
-                    and last_fit == k - 1 and np.isfinite(q_out[k - 2, 0]):
-                start = self.predict(q_out[k - 2], previous)
-            q, iterations[k] = self.solve_frame(markers[k], visible, start)
+            start, damping = previous, INITIAL_DAMPING
+            if previous is not None and self.options.warm_start == "velocity":
+                # the last frame's damping before its final division by 3 (an accepted step)
+                damping = min(3.0 * self.last_damping, MAX_CARRIED_DAMPING)
+                if k >= 2 and last_fit == k - 1 and np.isfinite(q_out[k - 2, 0]):
+                    start = self.predict(q_out[k - 2], previous)
+            q, iterations[k] = self.solve_frame(markers[k], visible, start, damping)
             if q is None:
                 continue
             q_out[k] = q

@@ -146,9 +146,9 @@ def fit_object(
         if previous is not None:  # the equivalent angles nearest the previous frame
             start[3:] = previous[3:] + np.angle(np.exp(1j * (start[3:] - previous[3:])))
         rows = np.flatnonzero(keep)
-        q, _ = lm_solve(
+        q, _, _ = lm_solve(
             arrays, start, columns, chains, rows, np.ascontiguousarray(markers[k, rows]),
-            np.ones(len(rows)), np.zeros(6), -bounds, bounds, 20, 1e-10, 1e-12,
+            np.ones(len(rows)), np.zeros(6), -bounds, bounds, 20, 1e-10, 1e-12, 1e-3,
         )
         q_all[k], used[k], previous = q, len(rows), q
     status = _fill_gaps(q_all, max(0, round(max_gap_s * rate_hz)))

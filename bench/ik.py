@@ -17,7 +17,7 @@ For each dataset, every method fits the same frames on the same scaled MMM model
 - ``mmmtools``: on the real KIT data, MMMTools' own joint angles (the error baseline).
 
 Whole recordings (every frame of the real CMU/HDM05, Plug-in Gait and KIT files): ``lm`` with
-its tracking warm start (``IKOptions.warm_start="velocity"``: a constant-velocity prediction of
+its tracking warm start (``IKOptions.warm_start="velocity"``: a damped velocity prediction of
 the pose and the damping carried over) against the previous-pose warm start (``"previous"``),
 both in this process: frames per CPU-second, LM iterations per frame, mean and 95th-percentile
 per-frame marker error, and the largest joint-angle difference between the two fits.
@@ -899,7 +899,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         "# Inverse-kinematics benchmark",
         "",
         *_environment(pinning),
-        f"- command: `{' '.join(['python -m bench', *argv])}`",
+        f"- command: `{' '.join(['python -m bench ik', *argv])}`",
         f"- total run time {elapsed:.0f} s wall, {elapsed_cpu:.0f} s CPU; load average at the end "
         + " / ".join(f"{v:.1f}" for v in os.getloadavg())
         + " (1 / 5 / 15 min)",

@@ -218,7 +218,7 @@ def _fast_motion(kin, solver: Solver, frames: int, rate_hz: float) -> np.ndarray
 
 @pytest.mark.parametrize("height_m", [1.7, 1.8])  # the markers' subject is 1.7 m
 def test_predicted_warm_start_cuts_iterations_and_keeps_the_error(height_m: float) -> None:
-    """Constant-velocity prediction and carried damping against the previous pose, on a fast
+    """Velocity prediction and carried damping against the previous pose, on a fast
     motion with 0.5 mm noise; on a model 6 % too tall the residuals are large (real data)."""
     marker_set = load_marker_sets()["kit"]
     truth_kin = build(scale(load_model(), 1.7, 65.0), marker_set)

@@ -5,7 +5,7 @@ active joints), with joint limits as box constraints; markers missing in a frame
 the sum. Two solvers:
 
 - ``lm`` (default): bounded Levenberg–Marquardt with the analytic marker Jacobian, warm-started
-  from a constant-velocity prediction of the frame from the two before; variables at a bound
+  from a (damped) velocity prediction of the frame from the two before; variables at a bound
   whose step points outward are held there.
 - ``subplex``: NLopt's LN_SBPLX (derivative-free), the seed paper's method, kept as reference.
 
@@ -51,6 +51,9 @@ class IKOptions:
     min_markers_fraction: float = 0.5
     reinit_gap_s: float = 0.25
     warm_start: str = "velocity"  # see Solver.fit
+    # share of the last frame-to-frame change the velocity warm start extrapolates: at 1 the
+    # split of a trunk twist between BP and BT (which markers cannot see) drifts to the limits
+    velocity_gain: float = 0.5
     subplex_max_evaluations: int = 20000
     subplex_xtol: float = 1e-5
 
@@ -244,9 +247,9 @@ class Solver:
     # --- a trajectory ------------------------------------------------------------------------
 
     def predict(self, before: np.ndarray, last: np.ndarray) -> np.ndarray:
-        """Warm start for the frame after two consecutive fits: constant velocity,
-        ``last + (last − before)``, with the active joints clipped to their limits."""
-        q = 2.0 * last - before
+        """Warm start for the frame after two consecutive fits: ``last + g·(last − before)``
+        (g: ``IKOptions.velocity_gain``), the active joints clipped to their limits."""
+        q = last + self.options.velocity_gain * (last - before)
         q[self.active] = np.clip(q[self.active], self.lower, self.upper)
         return q
 
@@ -258,7 +261,8 @@ class Solver:
         last fitted pose with LM's initial damping; ``velocity`` (default) from the pose
         :meth:`predict` extrapolates from the two frames before (the last pose if either was
         not fitted) and the damping LM last accepted a step with, so frames of large residuals
-        (a model that does not fit the subject) do not repeat the same rejected steps.
+        (a model that does not fit the subject) do not repeat the same rejected steps. After a
+        gap longer than ``reinit_gap_s`` both start cold (see :meth:`solve_frame`).
         """
         n, m = markers.shape[:2]
         if m != len(self.kin.marker_names):

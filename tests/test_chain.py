@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motiondb.body.chain import Chain, lm_solve
+from motiondb.body.chain import Chain, _column_ancestors, _tree_cholesky_solve, lm_solve
 from motiondb.body.kinematics import Kinematics, build, marker_jacobian, marker_positions
 from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.errors import MotionDBError
@@ -89,3 +89,26 @@ def test_lm_kernel_recovers_a_pose_within_bounds(kin: Kinematics) -> None:
         np.ones(len(rows)), np.zeros(len(columns)), lower, upper, 100, 1e-10, 1e-12, 1e-3,
     )
     assert q[2] == pytest.approx(upper[2])
+
+
+def test_tree_cholesky_equals_a_dense_solve(kin: Kinematics) -> None:
+    """JᵀJ of a tree couples a joint only with its ancestors: the fill-free factorisation from
+    the leaves solves it exactly, with a held variable's unit row and column too."""
+    chain = Chain.from_kinematics(kin)
+    columns = np.array([0, 1, 2, 3, 4, 5, *range(6, 40)])
+    ancestors = _column_ancestors(chain.parent, columns)
+    q = _random_poses(kin, 1, seed=4)[0]
+    jac = chain.jacobian(q, columns).reshape(-1, len(columns))
+    hessian = jac.T @ jac + np.diag(np.full(len(columns), 1e-6))
+    related = np.eye(len(columns), dtype=bool)
+    for c, row in enumerate(ancestors):
+        related[c, row[row >= 0]] = related[row[row >= 0], c] = True
+    assert np.abs(hessian[~related]).max() == 0.0
+    hessian[9, :] = hessian[:, 9] = 0.0
+    hessian[9, 9] = 1.0
+    rhs = np.random.default_rng(5).normal(size=len(columns))
+    x, ok = _tree_cholesky_solve(hessian.copy(), rhs, ancestors)
+    assert ok
+    np.testing.assert_allclose(x, np.linalg.solve(hessian, rhs), rtol=1e-8, atol=1e-10)
+    _, ok = _tree_cholesky_solve(-hessian, rhs, ancestors)
+    assert not ok

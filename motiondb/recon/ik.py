@@ -5,7 +5,8 @@ active joints), with joint limits as box constraints; markers missing in a frame
 the sum. Two solvers:
 
 - ``lm`` (default): bounded Levenberg–Marquardt with the analytic marker Jacobian, warm-started
-  from the previous frame; variables at a bound whose step points outward are held there.
+  from a (damped) velocity prediction of the frame from the two before; variables at a bound
+  whose step points outward are held there.
 - ``subplex``: NLopt's LN_SBPLX (derivative-free), the seed paper's method, kept as reference.
 
 The first frame, and every frame after a gap longer than ``reinit_gap_s``, starts from a rigid
@@ -28,7 +29,10 @@ from motiondb.errors import MotionDBError
 from motiondb.resources import default_config
 
 SOLVERS = ("lm", "subplex")
+WARM_STARTS = ("previous", "velocity")
 _TRUNK_PREFIXES = ("BP", "BT", "LH", "RH")
+INITIAL_DAMPING = 1e-3  # Marquardt's λ (the diagonal scaled by 1 + λ) of a cold start
+MAX_CARRIED_DAMPING = 1.0
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,10 @@ class IKOptions:
     cost_tolerance: float = 1e-4
     min_markers_fraction: float = 0.5
     reinit_gap_s: float = 0.25
+    warm_start: str = "velocity"  # see Solver.fit
+    # share of the last frame-to-frame change the velocity warm start extrapolates: at 1 the
+    # split of a trunk twist between BP and BT (which markers cannot see) drifts to the limits
+    velocity_gain: float = 0.5
     subplex_max_evaluations: int = 20000
     subplex_xtol: float = 1e-5
 
@@ -97,6 +105,11 @@ class Solver:
             raise MotionDBError(
                 f"unknown IK solver {self.options.solver!r}; known: {', '.join(SOLVERS)}"
             )
+        if self.options.warm_start not in WARM_STARTS:
+            raise MotionDBError(
+                f"unknown IK warm start {self.options.warm_start!r}; "
+                f"known: {', '.join(WARM_STARTS)}"
+            )
         self.chain = Chain.from_kinematics(kin)
         self._chain_arrays = self.chain.arrays()
         self.active = active_coordinates(kin, kin.body.joint_set(self.options.joint_set))
@@ -120,6 +133,7 @@ class Solver:
         neutral = kin.neutral()
         neutral[:6] = 0.0
         self.pelvis_local = self.chain.positions(neutral)[self.pelvis_markers]
+        self.last_damping = INITIAL_DAMPING
         self._marker_columns = {
             "all": self.chain.marker_columns(self.active),
             "trunk": self.chain.marker_columns(self.active[self.trunk]),
@@ -152,13 +166,15 @@ class Solver:
         visible: np.ndarray,
         trunk_only: bool = False,
         iterations: int | None = None,
+        damping: float = INITIAL_DAMPING,
     ) -> tuple[np.ndarray, int]:
         """Bounded Levenberg–Marquardt from q0 on the active coordinates (or only the root
         and trunk ones), in the compiled kernel :func:`motiondb.body.chain.lm_solve`.
 
         One linearisation per iteration: the pass that evaluates a step also linearises for
-        the next; a step that raises the cost is undone and the damping increased. Variables
-        at a bound whose gradient points outward are held there for the step.
+        the next; a step that raises the cost is undone and the damping increased, one that
+        lowers it divides the damping by 3. Variables at a bound whose gradient points outward
+        are held there for the step. The damping it ends with is kept in ``last_damping``.
         """
         if trunk_only:
             columns, chains = self.active[self.trunk], self._marker_columns["trunk"]
@@ -168,11 +184,11 @@ class Solver:
             lower, upper = self.lower, self.upper
         rows = np.flatnonzero(visible)
         prior = np.where(columns >= 6, self.options.regularisation, 0.0)
-        q, done = lm_solve(
+        q, done, self.last_damping = lm_solve(
             self._chain_arrays, np.asarray(q0, dtype=float), columns, chains, rows,
             np.ascontiguousarray(observed[rows]), self._sqrt_weights[rows], prior, lower, upper,
             iterations or self.options.max_iterations, self.options.step_tolerance,
-            self.options.cost_tolerance,
+            self.options.cost_tolerance, damping,
         )
         return q, int(done)
 
@@ -206,9 +222,14 @@ class Solver:
         return q, evaluations
 
     def solve_frame(
-        self, observed: np.ndarray, visible: np.ndarray, previous: np.ndarray | None
+        self,
+        observed: np.ndarray,
+        visible: np.ndarray,
+        previous: np.ndarray | None,
+        damping: float = INITIAL_DAMPING,
     ) -> tuple[np.ndarray | None, int]:
-        """Fit one frame; ``previous`` is the warm start (None: initialise from the pelvis)."""
+        """Fit one frame; ``previous`` is the warm start (None: initialise from the pelvis),
+        ``damping`` LM's initial damping from it."""
         start = previous
         if start is None:
             start = self.initial_pose(observed, visible)
@@ -221,13 +242,28 @@ class Solver:
             start = q  # both solvers share the initialisation; subplex then tracks on its own
         if self.options.solver == "subplex":
             return self.solve_subplex(start, observed, visible)
-        return self.solve_lm(start, observed, visible)
+        return self.solve_lm(start, observed, visible, damping=damping)
 
     # --- a trajectory ------------------------------------------------------------------------
 
+    def predict(self, before: np.ndarray, last: np.ndarray) -> np.ndarray:
+        """Warm start for the frame after two consecutive fits: ``last + g·(last − before)``
+        (g: ``IKOptions.velocity_gain``), the active joints clipped to their limits."""
+        q = last + self.options.velocity_gain * (last - before)
+        q[self.active] = np.clip(q[self.active], self.lower, self.upper)
+        return q
+
     def fit(self, markers: np.ndarray, rate_hz: float) -> FrameFit:
         """Fit every frame of ``markers`` (n, n_markers, 3; NaN = missing), in the model's
-        marker order."""
+        marker order.
+
+        Tracking warm start (``IKOptions.warm_start``): ``previous`` starts each frame from the
+        last fitted pose with LM's initial damping; ``velocity`` (default) from the pose
+        :meth:`predict` extrapolates from the two frames before (the last pose if either was
+        not fitted) and the damping LM last accepted a step with, so frames of large residuals
+        (a model that does not fit the subject) do not repeat the same rejected steps. After a
+        gap longer than ``reinit_gap_s`` both start cold (see :meth:`solve_frame`).
+        """
         n, m = markers.shape[:2]
         if m != len(self.kin.marker_names):
             raise MotionDBError(f"expected {len(self.kin.marker_names)} marker columns, got {m}")
@@ -245,7 +281,13 @@ class Solver:
                 continue
             if previous is not None and (k - last_fit) / rate_hz > self.options.reinit_gap_s:
                 previous = None
-            q, iterations[k] = self.solve_frame(markers[k], visible, previous)
+            start, damping = previous, INITIAL_DAMPING
+            if previous is not None and self.options.warm_start == "velocity":
+                # the last frame's damping before its final division by 3 (an accepted step)
+                damping = min(3.0 * self.last_damping, MAX_CARRIED_DAMPING)
+                if k >= 2 and last_fit == k - 1 and np.isfinite(q_out[k - 2, 0]):
+                    start = self.predict(q_out[k - 2], previous)
+            q, iterations[k] = self.solve_frame(markers[k], visible, start, damping)
             if q is None:
                 continue
             q_out[k] = q

@@ -25,7 +25,7 @@ def work():
         root,
         motion_id,
         resolve_tag=load_tree(inputs.taxonomy).resolve,
-        marker_sets=markersets.labels(root),
+        marker_sets=markersets.labels(documents),
         documents={k: v for k, v in documents.items() if not isinstance(v, DatasetError)},
         object_model=lambda object_id: load_object(root, object_id),
         subject=lambda subject_id: load_subject(root, subject_id),

@@ -79,10 +79,10 @@ def _dataset(root: Path, c3d: Path, marker_set: dict, name: str = "opensim_gait"
 
 
 def _ingest(root: Path):
-    documents = {n: d for n, d in dataset_documents(root).items()
-                 if not isinstance(d, DatasetError)}
+    found = dataset_documents(root)
+    documents = {n: d for n, d in found.items() if not isinstance(d, DatasetError)}
     return ingest_motion(root, "walk_00000", resolve_tag=load_tree().resolve,
-                         marker_sets=labels(root), documents=documents,
+                         marker_sets=labels(found), documents=documents,
                          object_model=lambda o: load_object(root, o),
                          subject=lambda s: load_subject(root, s))
 

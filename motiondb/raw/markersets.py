@@ -8,6 +8,7 @@ which places them to report unknown landmarks and segments before a run.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,11 +34,13 @@ def dataset_documents(raw_root: str | Path) -> dict[str, Document | DatasetError
     return found
 
 
-def labels(raw_root: str | Path) -> dict[str, tuple[str, ...] | DatasetError]:
-    """Labels of every marker set a motion may name (MotionDB's and the dataset's), or the
-    error of a dataset's set whose file has problems."""
+def labels(
+    documents: Mapping[str, Document | DatasetError],
+) -> dict[str, tuple[str, ...] | DatasetError]:
+    """Labels of every marker set a motion may name: MotionDB's and those of the dataset's
+    ``documents`` (:func:`dataset_documents`), or the error of a set whose file has problems."""
     found: dict[str, tuple[str, ...] | DatasetError] = dict(load_marker_set_labels())
-    for set_id, loaded in dataset_documents(raw_root).items():
+    for set_id, loaded in documents.items():
         found[set_id] = loaded if isinstance(loaded, DatasetError) else tuple(loaded[1]["markers"])
     return found
 

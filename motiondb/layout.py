@@ -10,7 +10,10 @@ once. A results folder holds::
     motions/<id>/<table>.parquet     the motion's per-motion tables (PER_MOTION_TABLES)
     motions/<id>/motion.xml          the MMM motion (reconstruction)
     motions/<id>/video/              anonymised web videos, posters, thumbnails
-    tables/<table>.parquet           the dataset tables (TABLES)
+    motions/<id>/<stage>.key         what the motion's stage last ran on (motiondb.jobs.batches)
+    batches/<stage>/<batch>.json     a batch job's record: its motions' statuses and outputs
+    tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
+    tables/<table>/<batch>.parquet   the partitioned tables (PER_MOTION_TABLES), a file per batch
     reports/                         run.json, failures.csv, privacy.json
     index/motiondb.duckdb            the DuckDB index
     model/                           the reference model's report and exports
@@ -64,6 +67,14 @@ SUMMARY_TABLES = ("fit_quality",)
 
 TABLES = (*METADATA_TABLES, *PER_MOTION_TABLES, *SUMMARY_TABLES)
 """Every dataset table below ``tables/``, in the order the tables rule writes them."""
+
+PARTITIONED = tuple(PER_MOTION_TABLES)
+"""The dataset tables stored as one Parquet file per batch of motions (``tables/<name>/``),
+read as one table by the index's views; every other table is one file."""
+
+FILE_TABLES = (*METADATA_TABLES, *SUMMARY_TABLES)
+"""The dataset tables stored as one file each (``tables/<name>.parquet``), in the order the
+tables rule writes them."""
 
 RAW_PREFIX = "raw"
 """Public name of the raw dataset folder."""
@@ -122,6 +133,20 @@ class Layout:
         """A motion's per-motion table."""
         return self.motion_dir(motion_id) / f"{name}.parquet"
 
+    def motion_key(self, motion_id: str, stage: str) -> Path:
+        """What a motion's stage last ran on (its fingerprint) and wrote (motiondb.jobs.batches)."""
+        return self.motion_dir(motion_id) / f"{stage}.key"
+
+    def stage_outputs(self, motion_id: str, stage: str) -> list[Path]:
+        """The files a motion's stage writes (for video: also what its folder holds)."""
+        files = [self.status(motion_id, stage),
+                 *(self.motion_table(motion_id, name) for name in stage_tables(stage))]
+        if stage == "reconstruct":
+            files.append(self.mmm(motion_id))
+        if stage == "video" and self.videos(motion_id).is_dir():
+            files += sorted(p for p in self.videos(motion_id).rglob("*") if p.is_file())
+        return files
+
     def mmm(self, motion_id: str) -> Path:
         """A motion's MMM XML file."""
         return self.motion_dir(motion_id) / "motion.xml"
@@ -136,9 +161,27 @@ class Layout:
         """The bundled sample's raw dataset."""
         return self.root / "sample"
 
+    def batch_record(self, stage: str, batch: str) -> Path:
+        """The record of a batch job of a per-motion stage (motiondb.jobs.batches)."""
+        return self.root / "batches" / stage / f"{batch}.json"
+
     def table(self, name: str) -> Path:
-        """A dataset table."""
+        """A dataset table's file, or for a partitioned table its folder of parts."""
+        if name in PARTITIONED:
+            return self.root / "tables" / name
         return self.root / "tables" / f"{name}.parquet"
+
+    def table_part(self, name: str, batch: str) -> Path:
+        """One batch's part of a partitioned table."""
+        if name not in PARTITIONED:
+            raise ValueError(f"table {name!r} is not partitioned")
+        return self.table(name) / f"{batch}.parquet"
+
+    def table_files(self, name: str) -> list[Path]:
+        """The Parquet files of a dataset table as they are on disk (parts in name order)."""
+        if name in PARTITIONED:
+            return sorted(self.table(name).glob("*.parquet"))
+        return [self.table(name)]
 
     def report(self, name: str) -> Path:
         """A report (``run.json``, ``failures.csv``, ``privacy.json``)."""

@@ -12,6 +12,7 @@ object's frame. ``format`` is bumped whenever a field changes meaning.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import types
 import typing
@@ -153,6 +154,14 @@ class Manifest:
         """The manifest file's text (keys in field order, deterministic)."""
         return json.dumps(asdict(self), indent=1, ensure_ascii=False) + "\n"
 
+    def capture_digest(self) -> str:
+        """SHA-256 of what the manifest says about the capture (files and their checksums,
+        subjects, objects, frames), not of its description (:data:`DESCRIPTIVE`): what the
+        stages after ingestion depend on, so that editing a motion's tags or comment redoes
+        no reconstruction."""
+        doc = {k: v for k, v in asdict(self).items() if k not in DESCRIPTIVE}
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode("utf-8")).hexdigest()
+
     @classmethod
     def from_json(cls, text: str, where: str | Path = "manifest.json") -> Manifest:
         """A manifest from its text; InputError naming ``where`` for another format."""
@@ -161,6 +170,11 @@ class Manifest:
             raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
                                     f"{doc.get('format')!r}: rerun ingestion")
         return _build(cls, doc)
+
+
+DESCRIPTIVE = ("date", "institution", "project", "comment", "tags", "warnings", "raw_root")
+"""Manifest fields that describe a motion (and where its raw folder is on this machine); no
+stage after ingestion reads them."""
 
 
 def read_manifest(path: str | Path) -> Manifest:

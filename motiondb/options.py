@@ -62,6 +62,7 @@ class Options:
     reconstruction: Reconstruction
     video: Video
     stage_timeout_s: float
+    batches: int
     release: Release
 
 
@@ -80,6 +81,7 @@ def from_config(config: Mapping[str, Any]) -> Options:
             WebSettings(max_size_px=video["max_size_px"], thumbnails=video["thumbnails"]),
             face_model=video["face_model"]),
         stage_timeout_s=config["limits"]["stage_timeout_s"],
+        batches=config["jobs"]["batches"],
         release=Release(release["part_max_mb"], release["date"] or None),
     )
 

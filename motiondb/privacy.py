@@ -240,22 +240,26 @@ class Gate:
         structured = path.suffix in (".parquet", ".duckdb")  # their text is read as values
         with open(path, "rb") as handle:
             findings = self.check_stream(where, handle, scan_text=not structured)
-        if path.suffix == ".parquet":
-            findings += self.check_table(where, pq.read_table(path))
+        if path.suffix == ".parquet":  # row group by row group: memory of one group
+            parquet = pq.ParquetFile(path)
+            findings += self.check_table(where, parquet.schema_arrow.empty_table())
+            for group in range(parquet.num_row_groups):
+                findings += self.check_table(where, parquet.read_row_group(group), names=False)
         elif path.suffix == ".duckdb":
             findings += self.check_duckdb(where, path)
         return findings
 
     # --- tables -------------------------------------------------------------------------
 
-    def check_table(self, where: str, table: pa.Table, name: str | None = None) -> list[Finding]:
-        """Findings in a table's column names, metadata, text columns and integer columns;
-        each names the column, the row and, for the tables of :mod:`motiondb.db.tables`, its
-        key."""
+    def check_table(self, where: str, table: pa.Table, name: str | None = None,
+                    names: bool = True) -> list[Finding]:
+        """Findings in a table's column names and metadata (unless ``names`` is false), text
+        columns and integer columns; each names the column, the row and, for the tables of
+        :mod:`motiondb.db.tables`, its key."""
         name = name or (table.schema.metadata or {}).get(b"table", b"").decode() or None
         findings = self.check_text(f"{where}: column names and metadata", " ".join(
             [*table.column_names, *(f"{k!r}{v!r}" for k, v in
-                                    (table.schema.metadata or {}).items())]))
+                                    (table.schema.metadata or {}).items())])) if names else []
         for column in table.column_names:
             values = table[column]
             kind = values.type
@@ -350,18 +354,21 @@ FRAME_DATA = tuple(sorted(name for name, table in TABLES.items()
                           and name not in MOTION_METADATA))
 
 
-def visibility_findings(tables: Mapping[str, pa.Table], where: str = "tables") -> list[Finding]:
+def visibility_findings(tables: Mapping[str, pa.Table], where: str = "tables",
+                        labels: Mapping[str, str] | None = None) -> list[Finding]:
     """What the tables publish against the visibility of its sources: files and videos that
     are not public, frame data of motions whose capture data are not public, files whose
-    bytes are withheld (see :func:`check_tables`)."""
+    bytes are withheld (see :func:`check_tables`). ``labels``: a table's file name below
+    ``where`` when not ``<name>`` (a part: ``<name>/<batch>``)."""
+    labels = labels or {}
     findings = []
     for name in ("files", "videos"):
         if name in tables:
             table = tables[name]
             for row in table.filter(pc.not_equal(table["visibility"], "public")).to_pylist():
                 key = row.get("path") or row.get("video")
-                findings.append(Finding(f"{where}/{name}.parquet: {key}", None,
-                                        f"lists a {row['visibility']} file"))
+                findings.append(Finding(f"{where}/{labels.get(name, name)}.parquet: {key}",
+                                        None, f"lists a {row['visibility']} file"))
     if "motions" in tables:
         motions = tables["motions"]
         hidden = set(motions.filter(pc.invert(pc.fill_null(pc.equal(
@@ -369,37 +376,58 @@ def visibility_findings(tables: Mapping[str, pa.Table], where: str = "tables") -
         for name in FRAME_DATA:
             if name in tables and hidden:
                 shown = hidden & set(pc.unique(tables[name]["motion_id"]).to_pylist())
-                findings += [Finding(f"{where}/{name}.parquet: motion_id={m}", None,
+                findings += [Finding(f"{where}/{labels.get(name, name)}.parquet: motion_id={m}",
+                                     None,
                                      "holds frame data of a motion whose capture data are not "
                                      "public") for m in sorted(shown)]
     return findings
 
 
-def check_tables(gate: Gate, paths: Mapping[str, str | Path],
+def table_files(folder: str | Path, paths: Sequence[str | Path]) -> dict[str, list[Path]]:
+    """Dataset table name -> its files, for table files below ``folder`` (``tables/``): a
+    table's file ``<name>.parquet`` or the parts ``<name>/<batch>.parquet``."""
+    found: dict[str, list[Path]] = {}
+    for path in sorted(Path(p) for p in paths):
+        relative = path.relative_to(folder)
+        found.setdefault(relative.parts[0] if len(relative.parts) > 1 else path.stem,
+                         []).append(path)
+    return found
+
+
+def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
                  where: str = "tables") -> list[Finding]:
-    """Every finding in the dataset's tables (``name -> Parquet file``): private values in any
-    cell, rows that the visibility of their sources withholds, listed files whose bytes are
-    withheld."""
+    """Every finding in the dataset's tables (``name -> its Parquet files``, one or the parts
+    of a partitioned table; see :func:`table_files`): private values in any cell, rows that
+    the visibility of their sources withholds, listed files whose bytes are withheld. Memory:
+    a row group at a time, and the motions' visibility."""
     findings = []
-    tables = {}
-    for name, path in sorted(paths.items()):
-        findings += gate.check_file(f"{where}/{name}.parquet", path)
-        if name in (*MOTION_METADATA, *FRAME_DATA):
+    motions = {}
+    if "motions" in paths:
+        motions = {"motions": pa.concat_tables(
+            pq.read_table(p, columns=["motion_id", "data_visibility"])
+            for p in paths["motions"])}
+    for name, files in sorted(paths.items()):
+        files = [files] if isinstance(files, (str, Path)) else files
+        for path in files:
+            path = Path(path)
+            label = name if len(files) == 1 and path.stem == name else f"{name}/{path.stem}"
+            findings += gate.check_file(f"{where}/{label}.parquet", path)
+            if name not in (*MOTION_METADATA, *FRAME_DATA):
+                continue
             columns = pq.read_schema(path).names
             wanted = [c for c in ("motion_id", "path", "video", "kind", "visibility",
                                   "data_visibility", "sha256") if c in columns]
-            tables[name] = pq.read_table(path, columns=wanted)
-    findings += visibility_findings(tables, where)
-    for name in ("files", "videos"):
-        if name in tables and "sha256" in tables[name].column_names:
-            for row in tables[name].to_pylist():
-                if row.get("kind") == "video":
-                    continue  # listed, not shipped: only the anonymised version is (videos)
-                withheld = gate.withheld.get(row["sha256"] or "")
-                if withheld:
-                    key = row.get("path") or row.get("video")
-                    findings.append(Finding(f"{where}/{name}.parquet: {key}", None,
-                                            f"publishes a copy of {withheld}"))
+            table = pq.read_table(path, columns=wanted)
+            findings += visibility_findings({name: table, **motions}, where, {name: label})
+            if name in ("files", "videos") and "sha256" in table.column_names:
+                for row in table.to_pylist():
+                    if row.get("kind") == "video":
+                        continue  # listed, not shipped: only the anonymised version is
+                    withheld = gate.withheld.get(row["sha256"] or "")
+                    if withheld:
+                        key = row.get("path") or row.get("video")
+                        findings.append(Finding(f"{where}/{label}.parquet: {key}", None,
+                                                f"publishes a copy of {withheld}"))
     return findings
 
 

@@ -1,23 +1,20 @@
-# Per motion: centre of mass, whole-body angular momentum, support contacts and support poses.
+# Per batch of motions: centre of mass, whole-body angular momentum, support contacts and poses.
 
 
-rule analyse_motion:
+rule analysis:
     input:
-        manifest=LAYOUT.manifest("{motion}"),
-        reconstruct_status=LAYOUT.status("{motion}", "reconstruct"),
-        **{name: LAYOUT.motion_table("{motion}", name)
-           for name in ("root_poses", "joint_angles", "object_poses", "subject_calibration")},
+        reconstruct=stage_record("reconstruct"),
         model=MODEL,
     output:
-        **motion_outputs("analysis"),
-        status=LAYOUT.status("{motion}", "analysis"),
+        LAYOUT.batch_record("analysis", "{batch}"),
     params:
+        motions=batch_motions,
         timeout_s=OPTIONS.stage_timeout_s,
     log:
-        LAYOUT.log("analysis", "{motion}.log"),
+        LAYOUT.log("analysis", "{batch}.log"),
     benchmark:
-        LAYOUT.benchmark("analysis", "{motion}.tsv")
+        LAYOUT.benchmark("analysis", "{batch}.tsv")
     conda:
         "../environment.yml"
     script:
-        "../scripts/analyse_motion.py"
+        "../scripts/analysis.py"

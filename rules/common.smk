@@ -3,16 +3,16 @@
 import os
 import sys
 from functools import cache
-from pathlib import Path
 
 from motiondb.body.model import DEFAULT_MODEL
-from motiondb.errors import InputError
-from motiondb.layout import STAGES, TABLES, Layout, stage_tables
+from motiondb.jobs.batches import batches
+from motiondb.jobs.ingest import raw_inputs
+from motiondb.layout import FILE_TABLES, PARTITIONED, STAGES, Layout
 from motiondb.options import from_config
-from motiondb.raw.loader import load_object, validate_dataset
+from motiondb.raw.loader import validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
 from motiondb.raw.messages import problems_report
-from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
+from motiondb.raw.planning import definition_files, motion_folders
 from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
@@ -20,6 +20,7 @@ from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdi
 
 wildcard_constraints:
     motion=r"[a-z0-9](?:[a-z0-9_-]{0,62}[a-z0-9])?",
+    batch=r"b[0-9]+",
 
 
 LAYOUT = Layout(config["results"])
@@ -36,11 +37,6 @@ SCHEMAS = sorted(str(p) for p in SCHEMA_DIR.glob("*.yaml"))
 def raw(*parts):
     """Path inside the raw dataset."""
     return os.path.join(RAW, *parts)
-
-
-def motion_outputs(stage):
-    """The per-motion tables ``stage`` writes, by name, with the {motion} wildcard."""
-    return {name: LAYOUT.motion_table("{motion}", name) for name in stage_tables(stage)}
 
 
 def motion_ids():
@@ -63,65 +59,54 @@ def _motion_folders():
     return motion_folders(RAW)
 
 
-@cache
-def _motion_spec(motion):
-    """The raw files one motion reads (motiondb.raw.planning.PlannedInputs), as far as its
-    motion.yaml can be read: a motion with problems still gets the inputs it names, so that
-    fixing them reruns it (ingestion reports the problems)."""
-    return planned_inputs(RAW, motion)
-
-
-def _entity_files(spec):
-    return [str(p) for p in spec.definitions]
+def _batches():
+    """The non-empty batches of motions (motiondb.jobs.batches), batch -> its motions."""
+    return _batches_of(tuple(motion_ids()))
 
 
 @cache
-def _object_mesh(definition):
-    """The mesh file of an object file (none when the file has problems: ingestion reports
-    them)."""
-    try:
-        return [str(load_object(RAW, Path(definition).stem).mesh_source)]
-    except InputError:
-        return []
+def _batches_of(ids):
+    return batches(ids, OPTIONS.batches)
 
 
-def motion_inputs(wildcards):
-    """Raw files one motion's ingestion reads: its metadata, its files, static trials, videos
-    and their blur override files, the subjects, objects (and their meshes) and dataset marker
-    sets it names. Later stages read what ingestion found in its manifest."""
-    spec = _motion_spec(wildcards.motion)
-    meshes = [m for p in spec.definitions if p.parent.name == "objects" for m in _object_mesh(p)]
-    return {
-        "spec": raw("motions", wildcards.motion, "motion.yaml"),
-        "dataset": raw("dataset.yaml"),
-        "files": sorted({str(p) for p in (*spec.files, *spec.videos)})
-        + _entity_files(spec) + meshes,
-    }
+def batch_ids():
+    """The planned batches, sorted."""
+    return list(_batches())
 
 
-def motion_manifests(wildcards):
-    """Every motion's manifest (also its ingestion status)."""
-    return [LAYOUT.manifest(m) for m in motion_ids()]
+def batch_motions(wildcards):
+    """The motions of the job's batch."""
+    return list(_batches()[wildcards.batch])
 
 
-def motion_statuses(wildcards):
-    """Every motion's status files of the stages after ingestion, stage by stage."""
-    return [LAYOUT.status(m, stage) for stage in STAGES[1:] for m in motion_ids()]
+def batch_raw_inputs(wildcards):
+    """Raw files the ingestion of a batch reads (motiondb.jobs.ingest.raw_inputs of each of its
+    motions, and dataset.yaml). Later stages read what ingestion found in its manifests."""
+    files = {str(path) for m in batch_motions(wildcards) for path in raw_inputs(RAW, m)}
+    return {"dataset": raw("dataset.yaml"), "files": sorted(files)}
 
 
-def motion_tables(wildcards):
-    """Every motion's per-motion tables, table by table (all motions of a table together)."""
-    return [LAYOUT.motion_table(m, name) for stage in STAGES for name in stage_tables(stage)
-            for m in motion_ids()]
+def stage_record(stage):
+    """The batch record of ``stage`` for the job's batch (an input function)."""
+    return lambda wildcards: LAYOUT.batch_record(stage, wildcards.batch)
 
 
-def site_per_motion(wildcards):
-    """The results the motion pages and the player read: manifests, and the per-motion tables
-    of the capture, the reconstruction and the analysis they show."""
-    names = ("markers", "force_plates", "force_sensors", "imu", *stage_tables("reconstruct"),
-             *stage_tables("analysis"))
-    return [path for m in motion_ids()
-            for path in (LAYOUT.manifest(m), *(LAYOUT.motion_table(m, n) for n in names))]
+def stage_records(*stages):
+    """Every batch record of the ``stages``, stage by stage (an input function)."""
+    return lambda wildcards: [LAYOUT.batch_record(s, b) for s in stages for b in batch_ids()]
+
+
+def part_files(name):
+    """Every batch's part of the partitioned table ``name`` (an input function)."""
+    return lambda wildcards: [LAYOUT.table_part(name, b) for b in batch_ids()]
+
+
+def table_files(wildcards):
+    """Every dataset table file: the tables made from metadata and every part of the others."""
+    return [
+        *(LAYOUT.table(name) for name in FILE_TABLES),
+        *(LAYOUT.table_part(name, b) for name in PARTITIONED for b in batch_ids()),
+    ]
 
 
 def metadata_files(wildcards):
@@ -134,12 +119,11 @@ def all_outputs(wildcards):
     """Every final output of the workflow."""
     return [
         *[LAYOUT.model(name) for name in ("mmm_report.json", "mmm.urdf", "mmm.osim")],
-        *[LAYOUT.table(name) for name in TABLES],
+        *table_files(wildcards),
         LAYOUT.report("run.json"),
         LAYOUT.index,
-        *[LAYOUT.mmm(m) for m in motion_ids()],
         LAYOUT.site / "index.html",
-        *[LAYOUT.videos(m) for m in motion_ids()],
+        *[LAYOUT.batch_record(stage, b) for stage in STAGES for b in batch_ids()],
     ]
 
 

@@ -3,7 +3,7 @@
 
 rule index:
     input:
-        tables=[LAYOUT.table(name) for name in TABLES],
+        tables=table_files,
         tree=TAXONOMY,
         privacy=LAYOUT.report("privacy.json"),
         metadata=metadata_files,

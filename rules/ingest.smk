@@ -1,22 +1,25 @@
-# Per motion: validate the metadata, read the C3D file and videos, write the manifest and the
-# per-motion tables of the capture. The one per-motion stage that reads the raw dataset.
+# Per batch of motions: validate each motion's metadata, read its C3D file and videos, write its
+# manifest and per-motion tables of the capture. The one per-motion stage that reads the raw
+# dataset. Output: the batch record (motiondb.jobs.batches); the motions' files are listed there.
 
 
-rule ingest_motion:
+rule ingest:
     input:
-        unpack(motion_inputs),
+        unpack(batch_raw_inputs),
         schemas=SCHEMAS,
         marker_sets=MARKER_SETS,
         taxonomy=TAXONOMY,
     output:
-        **motion_outputs("ingest"),
-        manifest=LAYOUT.manifest("{motion}"),
+        LAYOUT.batch_record("ingest", "{batch}"),
     params:
         raw=RAW,
+        motions=batch_motions,
         timeout_s=OPTIONS.stage_timeout_s,
     log:
-        LAYOUT.log("ingest", "{motion}.log"),
+        LAYOUT.log("ingest", "{batch}.log"),
+    benchmark:
+        LAYOUT.benchmark("ingest", "{batch}.tsv")
     conda:
         "../environment.yml"
     script:
-        "../scripts/ingest_motion.py"
+        "../scripts/ingest.py"

@@ -7,9 +7,9 @@
 
 rule privacy:
     input:
-        tables=[LAYOUT.table(name) for name in TABLES],
-        manifests=motion_manifests,
-        statuses=motion_statuses,
+        tables=table_files,
+        ingest=stage_records("ingest"),
+        video=stage_records("video"),
         metadata=metadata_files,
     output:
         LAYOUT.report("privacy.json"),

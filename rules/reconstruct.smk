@@ -1,25 +1,22 @@
-# Per motion: subjects by marker IK on their scaled MMM models, objects as 6-D poses.
+# Per batch of motions: subjects by marker IK on their scaled MMM models, objects as 6-D poses.
 
 
-rule reconstruct_motion:
+rule reconstruct:
     input:
-        manifest=LAYOUT.manifest("{motion}"),
-        markers=LAYOUT.motion_table("{motion}", "markers"),
-        sensor_frames=LAYOUT.motion_table("{motion}", "sensor_frames"),
+        ingest=stage_record("ingest"),
         model=MODEL,
         marker_sets=MARKER_SETS,
     output:
-        **motion_outputs("reconstruct"),
-        mmm=LAYOUT.mmm("{motion}"),
-        status=LAYOUT.status("{motion}", "reconstruct"),
+        LAYOUT.batch_record("reconstruct", "{batch}"),
     params:
+        motions=batch_motions,
         timeout_s=OPTIONS.stage_timeout_s,
         options=OPTIONS.reconstruction,
     log:
-        LAYOUT.log("reconstruct", "{motion}.log"),
+        LAYOUT.log("reconstruct", "{batch}.log"),
     benchmark:
-        LAYOUT.benchmark("reconstruct", "{motion}.tsv")
+        LAYOUT.benchmark("reconstruct", "{batch}.tsv")
     conda:
         "../environment.yml"
     script:
-        "../scripts/reconstruct_motion.py"
+        "../scripts/reconstruct.py"

@@ -9,14 +9,14 @@ from types import SimpleNamespace
 
 rule release:
     input:
-        tables=[LAYOUT.table(name) for name in TABLES],
-        mmm=lambda w: [LAYOUT.mmm(m) for m in motion_ids()],
+        tables=table_files,
+        mmm=stage_records("reconstruct"),
         files=lambda w: sorted({
             f
-            for m in motion_ids()
-            for f in motion_inputs(SimpleNamespace(motion=m)).get("files", [])
+            for b in batch_ids()
+            for f in batch_raw_inputs(SimpleNamespace(batch=b))["files"]
         }),
-        videos=lambda w: [LAYOUT.videos(m) for m in motion_ids()],
+        videos=stage_records("video"),
         metadata=metadata_files,
         taxonomy=sorted(glob.glob("taxonomy/*")),
         model=MODEL,

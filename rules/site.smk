@@ -1,13 +1,13 @@
 # The static website: pages, search index, 3D player data and public files below results/site.
-# Per-motion inputs: the results the motion pages and the player read.
+# Per-motion inputs: the batch records of the results the motion pages and the player read.
 import glob
 
 
 rule site:
     input:
-        tables=[LAYOUT.table(name) for name in TABLES],
+        tables=table_files,
         index=LAYOUT.index,
-        per_motion=site_per_motion,
+        per_motion=stage_records("ingest", "reconstruct", "analysis"),
         metadata=metadata_files,
         templates=sorted(glob.glob("site/templates/*.html")),
         static=sorted(glob.glob("site/static/*")),

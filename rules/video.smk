@@ -1,20 +1,20 @@
-# Per motion: web videos (H.264 MP4, faststart) with faces blurred, posters, thumbnail strips.
+# Per batch of motions: web videos (H.264 MP4, faststart) with faces blurred, posters, thumbnail
+# strips.
 
 
-rule video_motion:
+rule video:
     input:
-        manifest=LAYOUT.manifest("{motion}"),
+        ingest=stage_record("ingest"),
     output:
-        table=LAYOUT.motion_table("{motion}", "videos"),
-        folder=directory(LAYOUT.videos("{motion}")),
-        status=LAYOUT.status("{motion}", "video"),
+        LAYOUT.batch_record("video", "{batch}"),
     params:
+        motions=batch_motions,
         timeout_s=OPTIONS.stage_timeout_s,
         options=OPTIONS.video,
     log:
-        LAYOUT.log("video", "{motion}.log"),
+        LAYOUT.log("video", "{batch}.log"),
     benchmark:
-        LAYOUT.benchmark("video", "{motion}.tsv")
+        LAYOUT.benchmark("video", "{batch}.tsv")
     conda:
         "../environment.yml"
     script:

@@ -1,36 +1,43 @@
-"""Snakemake entry point: dataset-wide tables and the run report (every failure, by stage)."""
+"""Snakemake entry point: the dataset tables made from metadata, and the run report (every
+failure, by stage). The partitioned tables are the table_parts jobs'."""
 
 import csv
 import io
 import json
 
+import pyarrow as pa
+import pyarrow.parquet as pq
 from _helpers import configure_logging
 
 from motiondb.db import tables
 from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
-from motiondb.layout import PER_MOTION_TABLES, STAGES, TABLES
+from motiondb.jobs.batches import read_records
+from motiondb.jobs.tables import read_unreadable, remove_stale_parts
+from motiondb.layout import FILE_TABLES, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # noqa: F821
-n = len(inputs.manifests)
-per_motion = {name: inputs.per_motion[i * n : (i + 1) * n]
-              for i, name in enumerate(PER_MOTION_TABLES)}
-statuses = {stage: inputs.statuses[i * n : (i + 1) * n] for i, stage in enumerate(STAGES[1:])}
-results_root = snakemake.config["results"]  # noqa: F821
-built, failures = build_tables(params.raw, results_root, load_dataset_info(params.raw),
-                               inputs.manifests, statuses, per_motion, load_tree(inputs.taxonomy))
-for name, path in zip(TABLES, output.tables, strict=True):
+layout = Layout(snakemake.config["results"])  # noqa: F821
+runs = {stage: read_records(inputs[stage]) for stage in STAGES}
+fit_summary = pa.concat_tables([pq.read_table(p) for p in inputs.fit_summary]) \
+    if inputs.fit_summary else tables.empty("fit_summary")
+built, failures = build_tables(params.raw, layout.root, load_dataset_info(params.raw), runs,
+                               read_unreadable(inputs.part_records), fit_summary,
+                               load_tree(inputs.taxonomy))
+for name, path in zip(FILE_TABLES, output.tables, strict=True):
     tables.write_table(path, built[name])
+for path in remove_stale_parts(layout, params.batches):
+    log.info("removed the part of a batch no longer planned: %s", path)
 motions = built["motions"].to_pylist()
 report = {
     "motions": len(motions),
     "ok": sum(m["status"] == "ok" for m in motions),
     "failed": [f for f in failures if f["motion_id"]],
     "metadata_problems": [f["error"] for f in failures if not f["motion_id"]],
-    "rows": {name: built[name].num_rows for name in TABLES},
+    "rows": {name: built[name].num_rows for name in FILE_TABLES},
 }
 write_atomic(output.report, json.dumps(report, indent=1) + "\n")
 buffer = io.StringIO()
@@ -38,7 +45,8 @@ writer = csv.writer(buffer, lineterminator="\n")
 writer.writerow(["motion_id", "stage", "error"])
 writer.writerows([f["motion_id"] or "", f["stage"], f["error"]] for f in failures)
 write_atomic(output.failures, buffer.getvalue())
-log.info("tables: %d motions, %d ok, %d failed", n, report["ok"], len(report["failed"]))
+log.info("tables: %d motions, %d ok, %d failed", len(motions), report["ok"],
+         len(report["failed"]))
 for failure in failures:
     log.error("FAILED %s [%s]: %s", failure["motion_id"] or "metadata", failure["stage"],
               failure["error"])

@@ -48,6 +48,11 @@ properties:
     additionalProperties: false
     properties:
       stage_timeout_s: {type: number, minimum: 0, description: "time limit of one motion's stage (ingest, reconstruct, analysis, video), s; past it the stage is that motion's failure; 0: none"}
+  jobs:
+    type: object
+    additionalProperties: false
+    properties:
+      batches: {type: integer, minimum: 1, maximum: 100000, description: "number of batches the motions are split into; each per-motion stage runs as one job per batch"}
   release:
     type: object
     additionalProperties: false

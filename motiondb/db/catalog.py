@@ -10,13 +10,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.parquet as pq
 
 from motiondb.db import tables
 from motiondb.errors import InputError
-from motiondb.files import sha256
-from motiondb.layout import METADATA_TABLES, Layout
+from motiondb.jobs.batches import MotionRun
+from motiondb.layout import METADATA_TABLES, PER_MOTION_TABLES, STAGES, Layout
 from motiondb.manifest import Manifest, read_manifest
 from motiondb.raw.folder import OBJECTS_DIR, SUBJECTS_DIR
 from motiondb.raw.loader import load_object, load_subject
@@ -118,7 +116,7 @@ def _motion_rows(
     manifest: Manifest,
     statuses: Sequence[StageStatus],
     layout: Layout,
-    per_motion: Mapping[str, Path],
+    per_motion: Mapping[str, tuple[Path, str]],
 ) -> dict[str, list[dict]]:
     """Rows of the motion-level tables for one motion's manifest and stage statuses.
 
@@ -187,28 +185,20 @@ def _motion_rows(
             }
         )
     if manifest.ok and visibility == "public":
-        for name, path in sorted(per_motion.items()):
+        for name, (path, digest) in sorted(per_motion.items()):
             files.append(
                 {
                     "motion_id": motion_id,
                     "path": layout.public(path),
                     "kind": name,
                     "bytes": path.stat().st_size,
-                    "sha256": sha256(path),
+                    "sha256": digest,
                     "visibility": "public",
                     "originated_from": c3d_path,
                 }
             )
     rows["files"] = files
     return rows
-
-
-def _public_frames(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
-    """The rows of a motion's per-motion table that may be published: frame data only when
-    the C3D file is public, videos only when the video is."""
-    if name == "videos":
-        return table.filter(pc.equal(table["visibility"], "public"))
-    return table if visibility == "public" else table.slice(0, 0)
 
 
 def _motion_failure(motion_id: str, error: str) -> tuple[Manifest, list[StageStatus]]:
@@ -221,17 +211,19 @@ def build_tables(
     raw_root: str | Path,
     results_root: str | Path,
     info: DatasetInfo,
-    manifests: Sequence[Path],
-    statuses: Mapping[str, Sequence[Path]],
-    per_motion: Mapping[str, Sequence[Path]],
+    runs: Mapping[str, Mapping[str, MotionRun]],
+    unreadable: Mapping[str, str],
+    fit_summary: pa.Table,
     tree: Tree,
 ) -> tuple[dict[str, pa.Table], list[dict]]:
-    """All dataset tables and the list of failures (motion id or None, stage, error).
+    """The dataset tables made from metadata (METADATA_TABLES and fit_quality) and the list of
+    failures (motion id or None, stage, error).
 
-    ``manifests`` are the motions' manifests (also ingestion's status); ``statuses`` maps each
-    later stage to the motions' status files and ``per_motion`` each per-motion table name to
-    the motions' Parquet files (both in the order of ``manifests``). A motion whose files
-    cannot be read back is that motion's failure; the others are unaffected.
+    ``runs`` maps each per-motion stage to its motions' runs (the batch records); the motions
+    are ingestion's. ``unreadable``: motions whose per-motion tables the part jobs could not
+    read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
+    motion whose manifest or statuses cannot be read back is that motion's failure; the others
+    are unaffected. Memory: the metadata rows of all motions, no frame data.
     """
     raw_root, layout = Path(raw_root), Layout(results_root)
     definitions = definition_files(raw_root)  # as the loader lists them
@@ -250,36 +242,30 @@ def build_tables(
             failures.append({"motion_id": None, "stage": "metadata", "error": str(exc)})
     out = _metadata_tables(info, subjects, objects)
     collected: dict[str, list[dict]] = {}
-    frames: dict[str, list[pa.Table]] = {name: [] for name in per_motion}
-    for i, manifest_path in enumerate(manifests):
-        paths = {name: Path(files[i]) for name, files in per_motion.items()}
-        motion_id = Path(manifest_path).parent.name
+    for motion_id in sorted(runs[STAGES[0]]):
         try:
-            manifest = read_manifest(manifest_path)
-            stages = [read_status(manifest_path)] + [read_status(files[i])
-                                                     for files in statuses.values()]
-            rows = _motion_rows(manifest, stages, layout, paths)
-            tables_of = {name: _public_frames(name, pq.read_table(path), manifest.data_visibility)
-                         for name, path in paths.items()}
-        except (OSError, ValueError, KeyError, TypeError, pa.ArrowException, InputError) as exc:
-            manifest, stages = _motion_failure(motion_id, f"results cannot be read back: {exc}")
+            if motion_id in unreadable:
+                raise InputError(layout.motion_dir(motion_id), unreadable[motion_id])
+            manifest = read_manifest(layout.manifest(motion_id))
+            stages = [read_status(layout.status(motion_id, stage)) for stage in STAGES]
+            published = {
+                name: (layout.motion_table(motion_id, name),
+                       runs[owner][motion_id].outputs[f"{name}.parquet"])
+                for name, owner in PER_MOTION_TABLES.items()
+            }
+            rows = _motion_rows(manifest, stages, layout, published)
+        except (OSError, ValueError, KeyError, TypeError, InputError) as exc:
+            message = str(exc) if motion_id in unreadable else (
+                f"results cannot be read back: {exc}")
+            manifest, stages = _motion_failure(motion_id, message)
             rows = _motion_rows(manifest, stages, layout, {})
-            tables_of = {}
         for name, table_rows in rows.items():
             collected.setdefault(name, []).extend(table_rows)
-        for name, table in tables_of.items():
-            frames[name].append(table)
         failures += [{"motion_id": s.motion_id, "stage": s.stage, "error": s.error}
                      for s in stages if s.status == "failed"]
     for name in METADATA_TABLES[METADATA_TABLES.index("motions"):]:
         out[name] = _rows(name, collected.get(name, []))
-    for name, parts in frames.items():
-        out[name] = (
-            pa.concat_tables(parts).cast(tables.TABLES[name].schema)
-            if parts
-            else tables.empty(name)
-        )
-    out["fit_quality"] = fit_quality(out["fit_summary"], out["motion_tags"], tree)
+    out["fit_quality"] = fit_quality(fit_summary, out["motion_tags"], tree)
     return out, failures
 
 

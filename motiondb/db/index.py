@@ -24,10 +24,10 @@ tree. It holds
   id) and ``subtree(term)`` (the node ids of that subtree);
 - ``index_info(key, value)``: format, version, whether facets are available;
   ``index_files(table_name, path)``: the Parquet file of each view, relative to the index's
-  folder.
+  folder (for a partitioned table the glob of its parts, ``../tables/<name>/*.parquet``).
 
 Views and the working directory. A view stores the path of its Parquet file relative to the
-index's folder (``../tables/<name>.parquet`` in a results folder), so the results folder can be
+index's folder (``../tables/<name>/*.parquet`` in a results folder), so the results folder can be
 moved or copied as a whole. DuckDB resolves a relative path against the working directory first
 and then against the folders of its ``file_search_path`` setting, never against the database
 file (duckdb#2342). :func:`connect` makes the views independent of the working directory: it
@@ -116,7 +116,8 @@ def build_index(
     out: str | Path,
     check: Callable[[Path], None] = lambda _: None,
 ) -> None:
-    """Build the index file ``out`` from Parquet tables (name -> file) and the tree.
+    """Build the index file ``out`` from Parquet tables (name -> its file, or its folder of
+    parts for a partitioned table: :meth:`motiondb.layout.Layout.table`) and the tree.
 
     Built in a temporary file beside ``out`` and renamed into place, so ``out`` is either the
     previous index or the complete new one; temporary files of earlier builds that were killed
@@ -408,9 +409,12 @@ def _remove(path: Path) -> None:
 def _misleading(folder: Path, relative: str) -> bool:
     """Whether DuckDB would read another file than ``folder / relative`` for ``relative``: one
     at that path from the working directory, which it tries first."""
+    parts = relative.endswith("/*.parquet")  # a partitioned table's glob: its folder
+    relative = relative.removesuffix("/*.parquet")
     try:
         near = Path.cwd() / relative
-        return near.is_file() and not near.samefile(folder / relative)
+        found = any(near.glob("*.parquet")) if parts and near.is_dir() else near.is_file()
+        return found and not near.samefile(folder / relative)
     except OSError:  # no working directory, or the index's own file is missing
         return False
 
@@ -451,27 +455,41 @@ def _literal(text: str) -> str:
 
 
 def _add_table(
-    con: duckdb.DuckDBPyConnection, name: str, parquet: Path, folder: Path
+    con: duckdb.DuckDBPyConnection, name: str, source: Path, folder: Path
 ) -> str | None:
-    """A view (per-frame tables) or sorted copy of one Parquet table, with its descriptions.
+    """A view (per-frame tables) or sorted copy of one table, with its descriptions; ``source``
+    is its Parquet file or, for a partitioned table, its folder of parts (read as one table
+    through the glob ``<folder>/*.parquet``).
 
-    Returns a view's path relative to ``folder`` (what the view reads), None for a table.
+    Returns a view's path or glob relative to ``folder`` (what the view reads), None for a
+    table.
     """
-    try:
-        pq.read_schema(parquet)
-    except (OSError, pa.ArrowInvalid) as exc:
-        raise InputError(parquet, f"cannot read the Parquet table: {exc}") from None
+    files = sorted(source.glob("*.parquet")) if source.is_dir() else [source]
+    for parquet in files:
+        try:
+            pq.read_schema(parquet)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise InputError(parquet, f"cannot read the Parquet table: {exc}") from None
     spec = TABLES.get(name)
-    relative = None
-    if is_viewed(name):
-        relative = os.path.relpath(parquet.resolve(), folder.resolve())
+    relative = os.path.relpath(source.resolve(), folder.resolve())
+    if source.is_dir():
+        relative = f"{relative}/*.parquet"
+    if not files:  # a partitioned table of no motions: an empty table of its schema
+        if spec is None:
+            raise InputError(source, "no Parquet file in the table's folder")
+        con.register("_empty", spec.schema.empty_table())
+        con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM _empty')
+        con.unregister("_empty")
+        kind, relative = "TABLE", None
+    elif is_viewed(name):
         con.execute(f'CREATE VIEW "{name}" AS SELECT * FROM read_parquet({_literal(relative)})')
         kind = "VIEW"
     else:
         order = ", ".join(f'"{c}"' for c in spec.primary_key) if spec else "ALL"
-        source = f"read_parquet({_literal(str(parquet.resolve()))})"
-        con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM {source} ORDER BY {order}')
-        kind = "TABLE"
+        absolute = str(source.resolve()) + ("/*.parquet" if source.is_dir() else "")
+        con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM read_parquet({_literal(absolute)}) '
+                    f"ORDER BY {order}")
+        kind, relative = "TABLE", None
     if spec is None:
         return relative
     con.execute(f'COMMENT ON {kind} "{name}" IS {_literal(spec.description)}')

@@ -5,7 +5,8 @@ This layout is a stable interface (the website's downloads page loads ``release.
 ``../release/`` when it is opened); change it only together with ``RELEASE_FORMAT``::
 
     <stem>-metadata.tar.gz   README.md, LICENSE, CITATION.cff, datapackage.json, croissant.json,
-                             views.sql, taxonomy/, tables/<table>.parquet, model/mmm.urdf (the
+                             views.sql, taxonomy/, tables/<table>.parquet and the parts
+                             tables/<table>/<batch>.parquet, model/mmm.urdf (the
                              MMM model at 1 m, 1 kg, named by every motion.xml), objects/<id>.urdf
                              and their meshes, manifests/metadata.json
     <stem>-data-<NN>.tar.gz  whole motions, in motion-id order: motions/<id>/motion.xml (MMM XML),
@@ -65,7 +66,7 @@ from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
 from motiondb.jsdata import as_script
-from motiondb.layout import RAW_PREFIX, Layout, raw_path, video_name
+from motiondb.layout import PARTITIONED, RAW_PREFIX, Layout, raw_path, video_name
 from motiondb.privacy import Gate, load_gate, require_clean
 from motiondb.raw.folder import SUBJECTS_DIR
 from motiondb.raw.loader import load_dataset_info
@@ -238,18 +239,27 @@ def _check_table(name: str, path: Path) -> None:
         raise InputError(path, f"schema differs from motiondb.db.tables.TABLES[{name!r}]")
 
 
-def table_members(results: Path) -> list[tuple[docs.PublishedTable, Member]]:
-    """The Parquet tables of the results, in name order (only tables motiondb.db.tables defines)."""
+def table_members(results: Path) -> list[tuple[docs.PublishedTable, list[Member]]]:
+    """The Parquet tables of the results, in name order (only tables motiondb.db.tables
+    defines), each with its file or the files of its parts."""
     found = []
+    layout = Layout(results)
     for name in sorted(TABLES):
-        path = results / "tables" / f"{name}.parquet"
-        if not path.exists():
+        files = [p for p in layout.table_files(name) if p.exists()]
+        if not files:
             continue
-        _check_table(name, path)
-        member = file_member(f"tables/{name}.parquet", path)
-        rows = pq.read_metadata(path).num_rows
-        found.append((docs.PublishedTable(name, member.path, rows, member.bytes, member.sha256),
-                      member))
+        members = []
+        for path in files:
+            _check_table(name, path)
+            members.append(file_member(path.relative_to(results).as_posix(), path))
+        rows = sum(pq.read_metadata(path).num_rows for path in files)
+        size = sum(m.bytes for m in members)
+        if name in PARTITIONED:
+            published = docs.PublishedTable(name, f"tables/{name}/*.parquet", rows, size, None,
+                                            tuple(m.path for m in members))
+        else:
+            published = docs.PublishedTable(name, members[0].path, rows, size, members[0].sha256)
+        found.append((published, members))
     if not found:
         raise InputError(results / "tables", "no dataset tables found")
     return found
@@ -363,7 +373,8 @@ def plan_release(
         "views.sql": docs.views_sql(info, published),
     }
     metadata_file = f"{stem}-metadata.tar.gz"
-    fixed = [m for _, m in tables] + taxonomy_members(taxonomy) + model_members(results, raw)
+    fixed = [m for _, members in tables for m in members]
+    fixed += taxonomy_members(taxonomy) + model_members(results, raw)
     count = len(fixed) + len(generated) + 1
     generated["README.md"] = docs.readme(
         info, day, stem, published, docs.ArchiveSummary(metadata_file, count), summaries

@@ -99,13 +99,16 @@ CROISSANT_CONTEXT: dict[str, Any] = {
 
 @dataclass(frozen=True)
 class PublishedTable:
-    """A table file of the release: name, path in the release, rows, bytes, SHA-256."""
+    """A table of the release: name, path in the release (for a partitioned table the glob of
+    its parts ``tables/<name>/*.parquet``), rows, bytes, SHA-256 (of a one-file table), and
+    the paths of a partitioned table's parts."""
 
     name: str
     path: str
     rows: int
     bytes: int
-    sha256: str
+    sha256: str | None
+    parts: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -237,16 +240,17 @@ def datapackage(info: DatasetInfo, date: str, tables: Sequence[PublishedTable]) 
             if not column.nullable:
                 entry["constraints"] = {"required": True}
             fields.append(entry)
-        resources.append({
+        resource: dict[str, Any] = {
             "name": table.name,
-            "path": published.path,
+            "path": list(published.parts) if published.parts else published.path,
             "format": "parquet",
             "mediatype": PARQUET_MEDIA_TYPE,
             "bytes": published.bytes,
-            "hash": f"sha256:{published.sha256}",
-            "description": table.description,
-            "schema": {"fields": fields, "primaryKey": list(table.primary_key)},
-        })
+        }
+        if published.sha256:  # a multipart resource has a checksum per part in the manifests
+            resource["hash"] = f"sha256:{published.sha256}"
+        resources.append({**resource, "description": table.description,
+                          "schema": {"fields": fields, "primaryKey": list(table.primary_key)}})
     descriptor: dict[str, Any] = {
         "name": slug(info.name),
         "title": info.name,
@@ -269,16 +273,29 @@ def croissant(info: DatasetInfo, date: str, tables: Sequence[PublishedTable]) ->
     for published in tables:
         table = TABLES[published.name]
         file_id = published.path
-        distribution.append({
-            "@type": "cr:FileObject",
-            "@id": file_id,
-            "name": published.path,
-            "description": f"The {table.name} table as Parquet.",
-            "contentUrl": published.path,
-            "contentSize": f"{published.bytes} B",
-            "encodingFormat": CROISSANT_PARQUET,
-            "sha256": published.sha256,
-        })
+        if published.parts:  # a partitioned table: its parts as one file set
+            kind = "fileSet"
+            distribution.append({
+                "@type": "cr:FileSet",
+                "@id": file_id,
+                "name": published.path,
+                "description": f"The {table.name} table as Parquet, a file per batch of "
+                               "motions.",
+                "encodingFormat": CROISSANT_PARQUET,
+                "includes": published.path,
+            })
+        else:
+            kind = "fileObject"
+            distribution.append({
+                "@type": "cr:FileObject",
+                "@id": file_id,
+                "name": published.path,
+                "description": f"The {table.name} table as Parquet.",
+                "contentUrl": published.path,
+                "contentSize": f"{published.bytes} B",
+                "encodingFormat": CROISSANT_PARQUET,
+                "sha256": published.sha256,
+            })
         fields = []
         for column, field in zip(table.columns, table.schema, strict=True):
             unit = unit_of(column.name)
@@ -288,7 +305,7 @@ def croissant(info: DatasetInfo, date: str, tables: Sequence[PublishedTable]) ->
                 "name": column.name,
                 "description": column.description + (f" [unit: {unit}]" if unit else ""),
                 "dataType": _field_type(table.name, field, _CROISSANT_TYPES),
-                "source": {"fileObject": {"@id": file_id}, "extract": {"column": column.name}},
+                "source": {kind: {"@id": file_id}, "extract": {"column": column.name}},
             })
         record_sets.append({
             "@type": "cr:RecordSet",
@@ -329,8 +346,9 @@ def _sql_name(name: str) -> str:
 
 
 def views_sql(info: DatasetInfo, tables: Sequence[PublishedTable]) -> str:
-    """A DuckDB script creating one view per table over ``tables/<name>.parquet``, commented
-    with the table and column descriptions (units included)."""
+    """A DuckDB script creating one view per table over ``tables/<name>.parquet`` (or the parts
+    ``tables/<name>/*.parquet``), commented with the table and column descriptions (units
+    included)."""
     lines = [
         f"-- DuckDB views over the Parquet tables of {info.name} {info.version}.",
         "-- Run in the release folder: duckdb motiondb.duckdb -c \".read views.sql\"",

@@ -216,10 +216,11 @@ def check_manifests(root: Path, report: Report, *, strict: bool) -> None:
 
 
 def check_tables(root: Path, report: Report) -> None:
-    """Check every ``tables/*.parquet`` against its schema in motiondb.db.tables."""
-    paths = sorted((root / "tables").glob("*.parquet"))
+    """Check every ``tables/*.parquet`` and part ``tables/*/*.parquet`` against its schema in
+    motiondb.db.tables."""
+    paths = sorted([*(root / "tables").glob("*.parquet"), *(root / "tables").glob("*/*.parquet")])
     for path in paths:
-        table = TABLES.get(path.stem)
+        table = TABLES.get(path.stem if path.parent.name == "tables" else path.parent.name)
         if table is None:
             report.problems.append(f"{path}: not a MotionDB table")
             continue
@@ -241,12 +242,22 @@ def check_descriptors(root: Path, report: Report) -> None:
     package = root / "datapackage.json"
     if package.exists() and (document := _load_json(package, report)) is not None:
         for resource in document.get("resources", []):
-            path = root / resource.get("path", "")
-            digest = str(resource.get("hash", "")).removeprefix("sha256:")
-            _check_file(path, resource.get("bytes"), digest, package.name, report)
-            if path.is_file() and path.suffix == ".parquet":
-                names = [f.get("name") for f in resource.get("schema", {}).get("fields", [])]
-                if names != pq.read_schema(path).names:
+            listed = resource.get("path", "")
+            paths = [root / p for p in (listed if isinstance(listed, list) else [listed])]
+            if isinstance(listed, list):  # multipart: sizes add up, checksums are the manifests'
+                missing = [p for p in paths if not p.is_file()]
+                report.problems += [f"{p}: listed in {package.name} but missing" for p in missing]
+                total = sum(p.stat().st_size for p in paths if p.is_file())
+                if not missing and total != resource.get("bytes"):
+                    report.problems.append(f"{resource.get('name')}: parts hold {total} bytes, "
+                                           f"{package.name} says {resource.get('bytes')}")
+            else:
+                digest = str(resource.get("hash", "")).removeprefix("sha256:")
+                _check_file(paths[0], resource.get("bytes"), digest, package.name, report)
+            names = [f.get("name") for f in resource.get("schema", {}).get("fields", [])]
+            for path in paths:
+                if path.is_file() and path.suffix == ".parquet" and (
+                        names != pq.read_schema(path).names):
                     report.problems.append(f"{path}: columns differ from {package.name}")
         report.checked.append(f"{package.name}: {len(document.get('resources', []))} resources")
     croissant = root / "croissant.json"

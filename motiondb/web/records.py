@@ -18,7 +18,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
-from motiondb.layout import DERIVED_PREFIX, STAGES
+from motiondb.layout import DERIVED_PREFIX, PARTITIONED, STAGES, Layout
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (
@@ -45,27 +45,33 @@ def _clean(value: object) -> object:
     return value
 
 
-def read_table(path: Path) -> list[dict]:
-    """A Parquet table as a list of row dicts; InputError naming the file when unreadable."""
-    try:
-        rows = pq.read_table(path).to_pylist()
-    except (OSError, ValueError) as exc:
-        raise InputError(path, f"cannot read Parquet table: {exc}") from None
+def read_table(paths: Iterable[Path]) -> list[dict]:
+    """A Parquet table (its file, or the parts of a partitioned table) as a list of row dicts;
+    InputError naming the file when unreadable."""
+    rows = []
+    for path in paths:
+        try:
+            rows += pq.read_table(path).to_pylist()
+        except (OSError, ValueError) as exc:
+            raise InputError(path, f"cannot read Parquet table: {exc}") from None
     return [{k: _clean(v) for k, v in row.items()} for row in rows]
 
 
 def load_catalog(tables_dir: Path, optional: Iterable[str] = ()) -> Catalog:
-    """Read the required tables (and the optional ones that exist) from ``tables_dir``."""
+    """Read the required tables (and the optional ones that exist) from ``tables_dir`` (the
+    results folder's ``tables/``)."""
+    layout = Layout(Path(tables_dir).parent)
     rows = {}
     for name in REQUIRED_TABLES:
-        path = Path(tables_dir) / f"{name}.parquet"
-        if not path.exists():
-            raise InputError(path, "table missing: run the workflow's tables rule first")
-        rows[name] = read_table(path)
+        files = layout.table_files(name)
+        if not all(path.exists() for path in files) or (not files and name not in PARTITIONED):
+            raise InputError(layout.table(name),
+                             "table missing: run the workflow's tables rule first")
+        rows[name] = read_table(files)
     for name in optional:
-        path = Path(tables_dir) / f"{name}.parquet"
-        if path.exists():
-            rows[name] = read_table(path)
+        files = [path for path in layout.table_files(name) if path.exists()]
+        if files:
+            rows[name] = read_table(files)
     return Catalog(rows)
 
 

@@ -53,7 +53,6 @@ log = logging.getLogger(__name__)
 THREE_JS = PROJECT_ROOT / "site" / "node_modules" / "three" / "build" / "three.min.js"
 PAGE_SIZE = 100  # motions per list page (motion list, tag, subject and object pages)
 T = TypeVar("T")
-ANALYSIS_TABLES = ("com", "angular_momentum", "contacts", "support_poses")
 LEG_JOINTS = ("LHx", "RHx", "LKx", "RKx", "LAx", "RAx")
 ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
 
@@ -282,7 +281,7 @@ def support_phases(motion_dir: Path) -> list[dict]:
     path = motion_dir / "support_poses.parquet"
     if not path.exists():
         return []
-    return sorted(read_table(path), key=lambda r: (r["subject_id"], r["phase"]))
+    return sorted(read_table([path]), key=lambda r: (r["subject_id"], r["phase"]))
 
 
 def _videos(record: Mapping) -> list[dict]:
@@ -354,7 +353,7 @@ def build_site(
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
     catalog = load_catalog(results_root / "tables",
-                           optional=(*ANALYSIS_TABLES, "videos", "motion_stages"))
+                           optional=("videos", "motion_stages"))
     with connect(index) as con:
         tree = index_tree(con)
         errors = fit_errors(con)

@@ -1,0 +1,89 @@
+"""Reconstruction of a batch of motions: subjects by marker IK on their scaled MMM models,
+objects as 6-D poses (:func:`motiondb.recon.reconstruct.reconstruct_motion`)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from motiondb.db import tables
+from motiondb.formats.mmm import write_mmm
+from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, run_batch
+from motiondb.layout import Layout
+from motiondb.manifest import read_manifest
+from motiondb.options import Reconstruction
+from motiondb.recon.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_motion
+from motiondb.stage import StageStatus, guarded, write_status
+
+STAGE = "reconstruct"
+READS = ("markers", "sensor_frames")
+"""The per-motion tables of ingestion that reconstruction reads (besides the manifest)."""
+
+
+@dataclass(frozen=True)
+class ReconstructJob:
+    """What every motion of a reconstruction batch shares: the results, the options, the
+    digest of the project files it reads (model, marker sets: ``shared``), ingestion's runs."""
+
+    layout: Layout
+    options: Reconstruction
+    shared: str
+    ingested: Mapping[str, MotionRun]
+    timeout_s: float | None
+    log: logging.Logger
+
+    def fingerprint(self, motion_id: str) -> str:
+        """The manifest's capture digest, the checksums of the tables read, the options."""
+        manifest = read_manifest(self.layout.manifest(motion_id))
+        outputs = self.ingested[motion_id].outputs
+        return fingerprint(STAGE, self.shared, self.options, manifest.capture_digest(),
+                           [outputs.get(f"{name}.parquet") for name in READS])
+
+    def run(self, motion_id: str) -> str:
+        """Reconstruct one motion; write its tables, MMM file and status; its status."""
+        layout = self.layout
+        manifest = read_manifest(layout.manifest(motion_id))
+        roots = (*(((manifest.raw_root, "raw"),) if manifest.raw_root else ()),
+                 (layout.root, "derived"))
+
+        def work():
+            produced, motions, fits = reconstruct_motion(
+                manifest, pq.read_table(layout.motion_table(motion_id, "markers")),
+                self.options.ik, self.options.calibrate, self.options.object_max_gap_s,
+                pq.read_table(layout.motion_table(motion_id, "sensor_frames")),
+            )
+            write_mmm(layout.mmm(motion_id), motions)
+            return produced, fits
+
+        if not manifest.ok:
+            done, status = None, StageStatus(motion_id, STAGE, "skipped", "ingestion failed")
+        else:
+            done, status = guarded(motion_id, STAGE, work, self.log, timeout_s=self.timeout_s,
+                                   roots=roots)
+        produced, fits = done or ({name: tables.empty(name) for name in RECONSTRUCTION_TABLES},
+                                  [])
+        if done is None:
+            write_mmm(layout.mmm(motion_id), [])
+        elif problems := fit_problems(fits):
+            status = StageStatus(motion_id, STAGE, "failed", "; ".join(problems))
+        for name in RECONSTRUCTION_TABLES:
+            tables.write_table(layout.motion_table(motion_id, name), produced[name])
+        write_status(layout.status(motion_id, STAGE), status)
+        for fit in fits:
+            fitted = fit.fit.fitted
+            error_mm = 1e3 * np.nanmean(fit.fit.mean_error_m) if fitted.any() else float("nan")
+            self.log.info("motion %s subject %s: %d/%d frames fitted, mean marker error %.1f mm,"
+                          " %.0f frames/s", motion_id, fit.subject_id, fitted.sum(), fitted.size,
+                          error_mm, fitted.size / max(fit.seconds, 1e-9))
+        if status.status != "ok":
+            self.log.error("motion %s: reconstruction %s: %s", motion_id, status.status,
+                           status.error)
+        return status.status
+
+    def batch(self, motion_ids: Sequence[str]) -> BatchOutcome:
+        """Reconstruct the motions whose inputs changed."""
+        return run_batch(self.layout, STAGE, motion_ids, self.fingerprint, self.run, self.log)

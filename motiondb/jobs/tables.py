@@ -1,0 +1,116 @@
+"""A batch's parts of the partitioned dataset tables: every per-motion table of the batch's
+motions, public rows only, written motion by motion (memory: one motion's table at a time).
+
+A motion whose per-motion tables cannot be read back contributes no rows; the part's record
+(``batches/tables/<batch>.json``) names it, and the tables rule makes it that motion's failure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from motiondb.db import tables
+from motiondb.errors import InputError
+from motiondb.files import write_atomic
+from motiondb.layout import DERIVED_PREFIX, PARTITIONED, Layout
+from motiondb.manifest import read_manifest
+from motiondb.stage import public_message
+
+RECORD_FORMAT = 1
+
+
+def public_rows(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
+    """The rows of a motion's per-motion table that may be published: frame data only when
+    the C3D file is public, videos only when the video is."""
+    if name == "videos":
+        return table.filter(pc.equal(table["visibility"], "public"))
+    return table if visibility == "public" else table.slice(0, 0)
+
+
+class _Part:
+    """One table's part, written row group by row group into a temporary file beside it."""
+
+    def __init__(self, name: str, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+        os.close(fd)
+        self.name, self.path, self.tmp = name, path, Path(tmp)
+        self.schema = tables.TABLES[name].schema
+        self.writer = pq.ParquetWriter(tmp, self.schema, compression="zstd",
+                                       write_statistics=True)
+
+    def add(self, table: pa.Table) -> None:
+        if table.num_rows:
+            self.writer.write_table(table.cast(self.schema))
+
+    def close(self) -> None:
+        self.writer.close()  # an empty part still has the schema
+        os.chmod(self.tmp, 0o644)
+        os.replace(self.tmp, self.path)
+
+    def discard(self) -> None:
+        self.writer.close()
+        self.tmp.unlink(missing_ok=True)
+
+
+def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: Path) -> list[dict]:
+    """Write the batch's part of every partitioned table and the part record; the motions
+    whose results cannot be read back ({motion_id, error})."""
+    parts = {name: _Part(name, layout.table_part(name, batch)) for name in PARTITIONED}
+    roots = ((layout.root, DERIVED_PREFIX),)
+    unreadable = []
+    try:
+        for motion_id in sorted(motion_ids):
+            try:
+                visibility = read_manifest(layout.manifest(motion_id)).data_visibility
+                rows = {name: public_rows(name, pq.read_table(layout.motion_table(motion_id,
+                                                                                  name)),
+                                          visibility)
+                        for name in PARTITIONED}
+            except (OSError, ValueError, KeyError, TypeError, pa.ArrowException,
+                    InputError) as exc:
+                error = f"results cannot be read back: {exc}"
+                unreadable.append({"motion_id": motion_id,
+                                   "error": public_message(error, roots)})
+                continue
+            for name, table in rows.items():
+                parts[name].add(table)
+    except BaseException:
+        for part in parts.values():
+            part.discard()
+        raise
+    for part in parts.values():
+        part.close()
+    write_atomic(record, json.dumps({"format": RECORD_FORMAT, "batch": batch,
+                                     "motions": sorted(motion_ids),
+                                     "unreadable": unreadable}, indent=1) + "\n")
+    return unreadable
+
+
+def read_unreadable(records: Sequence[Path]) -> dict[str, str]:
+    """Motion id -> error of the motions whose results the part jobs could not read back."""
+    found = {}
+    for path in records:
+        for entry in json.loads(Path(path).read_text(encoding="utf-8"))["unreadable"]:
+            found[entry["motion_id"]] = entry["error"]
+    return found
+
+
+def remove_stale_parts(layout: Layout, batches: Sequence[str]) -> list[Path]:
+    """Delete the parts of batches that are no longer planned (their motions were removed),
+    so that a table's folder holds exactly its parts; the files removed."""
+    removed = []
+    for name in PARTITIONED:
+        for path in layout.table_files(name):
+            if path.stem not in batches:
+                path.unlink()
+                removed.append(path)
+    return removed

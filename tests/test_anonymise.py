@@ -16,6 +16,7 @@ from PIL import Image
 
 from motiondb.errors import InputError
 from motiondb.files import sha256
+from motiondb.layout import Layout
 from motiondb.media import anonymise, publish
 from motiondb.raw.planning import blur_overrides_of
 
@@ -286,7 +287,7 @@ def test_transcode_is_deterministic(shared_data, detector, tmp_path):
 
 
 def test_workflow_publishes_sample_videos(workflow_results):
-    table = pq.read_table(workflow_results / "tables" / "videos.parquet").to_pylist()
+    table = pq.read_table(Layout(workflow_results).table("videos")).to_pylist()
     assert table and all(r["status"] == "ok" for r in table), table
     for row in table:
         assert row["visibility"] == "public" and row["path"].endswith(".mp4")

@@ -29,6 +29,7 @@ from lab import (
 )
 
 from motiondb.db import index
+from motiondb.layout import Layout
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release.archive import build_release
 from motiondb.sample.writer import SUBJECTS
@@ -50,7 +51,7 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, object]:
 
 
 def _table(results: Path, name: str):
-    return pq.read_table(results / "tables" / f"{name}.parquet").to_pandas()
+    return pq.read_table(Layout(results).table(name)).to_pandas()
 
 
 def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:

@@ -29,6 +29,7 @@ from conftest import snakemake
 from motiondb import cli
 from motiondb.db.tables import TABLES, to_arrow, write_table
 from motiondb.errors import InputError
+from motiondb.layout import Layout
 from motiondb.privacy import PrivacyError, load_gate
 from motiondb.release.archive import (
     MB,
@@ -183,7 +184,7 @@ def test_manifests_and_layout(unpacked: Path, workflow_results: Path, release_di
         if expected:
             assert _sha(unpacked / row.path) == row.sha256
     assert not list(unpacked.glob("raw/subjects/*")) and not list(unpacked.rglob("motion.yaml"))
-    videos = workflow_results / "tables" / "videos.parquet"
+    videos = Layout(workflow_results).table("videos")
     published = pq.read_table(videos).to_pandas() if videos.exists() else pd.DataFrame()
     for row in published[published.path.notna()].itertuples() if len(published) else ():
         assert row.visibility == "public"

@@ -11,6 +11,7 @@ import pytest
 from motiondb.body.model import load_marker_sets
 from motiondb.errors import InputError
 from motiondb.formats.mmm import MMMMotion, SensorStream, mmm_to_string, parse_mmm
+from motiondb.layout import Layout
 from motiondb.raw.ingest import ingest_motion, resample_to_frames
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.recon.reconstruct import sensor_streams
@@ -123,5 +124,5 @@ def test_workflow_puts_streams_into_the_motion_file(workflow_results: Path) -> N
     motions = read_mmm(workflow_results / "motions" / "push_recovery" / "motion.xml")
     kinds = {(s.kind, s.name) for s in motions[0].sensor_streams}
     assert kinds == {("Force", "Push"), ("IMU", "IMU")}
-    table = pq.read_table(workflow_results / "tables" / "sensor_frames.parquet").to_pandas()
+    table = pq.read_table(Layout(workflow_results).table("sensor_frames")).to_pandas()
     assert {"push_recovery", "walk_medium_forceplates"} <= set(table.motion_id)

@@ -22,6 +22,7 @@ from motiondb.body.kinematics import build, segment_poses
 from motiondb.body.model import load_model, scale
 from motiondb.db import index, tables
 from motiondb.db.search import motion_ids
+from motiondb.layout import Layout
 from motiondb.privacy import load_gate
 from motiondb.recon.calibration import subject_model
 from motiondb.resources import PROJECT_ROOT
@@ -156,7 +157,7 @@ def test_only_public_files_are_listed(workflow_results: Path, tmp_path: Path) ->
 
 def test_downloads_match_the_files_and_videos_tables(site: Path, workflow_results: Path) -> None:
     files = pq.read_table(workflow_results / "tables" / "files.parquet").to_pylist()
-    videos = pq.read_table(workflow_results / "tables" / "videos.parquet").to_pylist()
+    videos = pq.read_table(Layout(workflow_results).table("videos")).to_pylist()
     page = (site / "motion" / "walk_slow.html").read_text(encoding="utf-8")
     rows = [f for f in files if f["motion_id"] == "walk_slow" and f["kind"] != "video"]
     rows += [{"path": f"derived/{v['path']}", "bytes": v["bytes"], "sha256": v["sha256"]}
@@ -264,14 +265,14 @@ def test_sql_examples_against_numpy(workflow_results: Path) -> None:
     assert all(r["error"] is None for r in results.values())
     slow = results["Walking motions slower than 1 m/s"]
     rows = {(r[0], r[1]): float(r[2]) for r in slow["rows"]}
-    root = pq.read_table(workflow_results / "tables" / "root_poses.parquet").to_pandas()
+    root = pq.read_table(Layout(workflow_results).table("root_poses")).to_pandas()
     walk = root[(root.motion_id == "walk_slow")].dropna().sort_values("frame")
     speed = np.hypot(walk.x_m.iloc[-1] - walk.x_m.iloc[0], walk.y_m.iloc[-1] - walk.y_m.iloc[0])
     speed /= walk.time_s.iloc[-1] - walk.time_s.iloc[0]
     assert rows[("walk_slow", "s01")] == pytest.approx(speed, abs=5e-4)
     assert ("run_forward", "s03") not in rows
     knees = results["Mean knee flexion by subject height"]
-    angles = pq.read_table(workflow_results / "tables" / "joint_angles.parquet").to_pandas()
+    angles = pq.read_table(Layout(workflow_results).table("joint_angles")).to_pandas()
     s01 = angles[(angles.subject_id == "s01") & angles.joint.isin(["LKx", "RKx"])].angle_rad
     row = next(r for r in knees["rows"] if r[0] == "s01")
     assert float(row[3]) == pytest.approx(np.degrees(s01.dropna().mean()), abs=0.01)

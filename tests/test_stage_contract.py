@@ -24,11 +24,12 @@ from motiondb.manifest import (
 from motiondb.resources import PROJECT_ROOT
 
 PACKAGE = PROJECT_ROOT / "motiondb"
-RAW_READING_RULES = {"ingest_motion", "tables", "release"}
+RAW_READING_RULES = {"ingest", "tables", "release"}
 """The rules that carry the raw folder: ingestion, the dataset tables and the release."""
 GATE_RULES = {"privacy", "index", "site"}
 """Rules that apply the privacy gate, which reads the subjects' private values (params.private)."""
-LATER_STAGES = ("recon", "analysis", "media", "web", "db/index.py", "db/query.py")
+LATER_STAGES = ("recon", "analysis", "media", "web", "db/index.py", "db/query.py",
+                "jobs/reconstruct.py", "jobs/analysis.py", "jobs/video.py", "jobs/tables.py")
 """Code of the stages after ingestion: it must not load the raw dataset."""
 
 
@@ -47,7 +48,7 @@ def _rule_params() -> dict[str, set[str]]:
 
 def test_only_the_named_rules_carry_the_raw_folder() -> None:
     params = _rule_params()
-    assert {"ingest_motion", "reconstruct_motion", "site", "release"} <= set(params)
+    assert {"ingest", "reconstruct", "site", "release"} <= set(params)
     assert {rule for rule, names in params.items() if "raw" in names} == RAW_READING_RULES
     assert {rule for rule, names in params.items() if "private" in names} == GATE_RULES
 
@@ -72,7 +73,7 @@ def test_later_stages_do_not_load_the_raw_dataset() -> None:
         allowed = {"motiondb.raw.documents", "motiondb.raw.documents.read_yaml"}  # safe YAML
         assert raw <= allowed, f"{path.relative_to(PROJECT_ROOT)} imports {sorted(raw)}"
     scripts = {p.name: _imports(p) for p in (PROJECT_ROOT / "scripts").glob("*.py")}
-    for name in ("reconstruct_motion.py", "analyse_motion.py", "video.py", "index.py"):
+    for name in ("reconstruct.py", "analysis.py", "video.py", "table_parts.py", "index.py"):
         assert not {m for m in scripts[name] if m.startswith("motiondb.raw")}, name
 
 

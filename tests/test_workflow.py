@@ -16,12 +16,14 @@ from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.tables import TABLES
 from motiondb.files import sha256
 from motiondb.formats.mmm import read_mmm
+from motiondb.jobs.batches import batch_of
+from motiondb.layout import Layout
 from motiondb.sample.writer import SUBJECTS
 from motiondb.taxonomy import DEFAULT_TREE_PATH
 
 
 def _table(results: Path, name: str):
-    table = pq.read_table(results / "tables" / f"{name}.parquet")
+    table = pq.read_table(Layout(results).table(name))
     assert table.schema.equals(TABLES[name].schema, check_metadata=False)
     return table.to_pandas()
 
@@ -103,18 +105,21 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
     spec["comment"] = "Edited comment."
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     jobs = _planned_jobs(copy)
-    assert {wildcards for _, wildcards in jobs} == {"", "motion=walk_fast"}
+    assert {wildcards for _, wildcards in jobs} == {"", f"batch={batch_of('walk_fast', 32)}"}
     assert sorted(rule for rule, _ in jobs) == [
-        "all", "analyse_motion", "index", "ingest_motion", "privacy", "reconstruct_motion",
-        "site", "tables", "video_motion",
+        "all", "analysis", "index", "ingest", "privacy", "reconstruct", "site", "table_parts",
+        "tables", "video",
     ]
 
 
+BATCH_RULES = {"ingest", "reconstruct", "analysis", "video", "table_parts"}
+
+
 @pytest.mark.parametrize("data_file, reruns", [
-    (DEFAULT_MODEL, {"model_exports", "reconstruct_motion", "analyse_motion", "tables",
+    (DEFAULT_MODEL, {"model_exports", "reconstruct", "analysis", "table_parts", "tables",
                      "privacy", "index", "site", "all"}),
-    (DEFAULT_TREE_PATH, {"ingest_motion", "tables", "privacy", "index", "site",
-                         "reconstruct_motion", "analyse_motion", "video_motion", "all"}),
+    (DEFAULT_TREE_PATH, {"ingest", "tables", "privacy", "index", "site", "reconstruct",
+                         "analysis", "video", "table_parts", "all"}),
 ])
 def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_file: Path,
                                                   reruns: set[str]) -> None:
@@ -130,10 +135,9 @@ def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_f
         data_file.write_bytes(content)
         os.utime(data_file, ns=(before.st_atime_ns, before.st_mtime_ns))
     assert {rule for rule, _ in jobs} == reruns
-    per_motion = [rule for rule, w in jobs if w]
-    motions = len(list((workflow_results / "motions").iterdir()))
-    assert len(per_motion) == motions * len(reruns & {"ingest_motion", "reconstruct_motion",
-                                                      "analyse_motion", "video_motion"})
+    per_batch = [rule for rule, w in jobs if w]
+    batches = len(list((workflow_results / "batches" / "ingest").glob("*.json")))
+    assert len(per_batch) == batches * len(reruns & BATCH_RULES)
 
 
 def test_reconstruction_tables_and_mmm_files(workflow_results: Path) -> None:

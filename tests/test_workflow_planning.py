@@ -10,6 +10,8 @@ import pytest
 import yaml
 from conftest import snakemake
 
+from motiondb.jobs.batches import batches
+from motiondb.options import defaults
 from motiondb.resources import PROJECT_ROOT
 from motiondb.sample.writer import write_scale_sample
 
@@ -42,9 +44,9 @@ def test_a_dry_run_plans_the_motions_and_reports_the_problems(
                     cwd=PROJECT_ROOT)
 
     assert run.returncode == 0, run.stderr[-3000:]
-    planned = re.findall(r"rule ingest_motion:\n(?:.*\n)*?\s+wildcards: motion=(\S+)",
-                         run.stdout)
-    assert sorted(planned) == ["walk_00000", "walk_00001", "walk_00002", "walk_00003"]
+    planned = re.findall(r"rule ingest:\n(?:.*\n)*?\s+wildcards: batch=(\S+)", run.stdout)
+    motions = ["walk_00000", "walk_00001", "walk_00002", "walk_00003"]  # no other folder
+    assert sorted(planned) == sorted(batches(motions, defaults().batches))
     assert "Traceback" not in run.stderr and "Exception" not in run.stderr
     head = f"MotionDB: the raw dataset {hostile} has 10 problem(s); the motions concerned fail"
     assert head in run.stderr

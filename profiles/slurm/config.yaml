@@ -1,12 +1,11 @@
 # Snakemake profile of the workflow on a SLURM cluster (snakemake-executor-plugin-slurm):
 #   snakemake --workflow-profile profiles/slurm [--slurm-... site options] [--config ...]
 # Every rule is one thread (libx264 and BLAS on one thread; numba is not parallel). Memory
-# (MB) and runtime (minutes) per rule are well above what each rule took on the 14-motion sample
-# (results/benchmarks/: at most 410 MB, 1 minute); the dataset-wide rules grow with the motion
-# count, raise them for large datasets (--set-resources tables:mem_mb=...). SLURM may kill a
-# job above its memory.
-# One motion's four stages run as one SLURM job (group "motion"), so a motion costs one
-# submission and one Snakemake start-up instead of four.
+# (MB) per rule is well above what each rule took (results/benchmarks/; a batch job holds one
+# motion at a time, the dataset-wide ones no frame data, so memory does not grow with the motion
+# count). Runtime (minutes) grows with the motions per batch (jobs.batches): raise it for large
+# batches (--set-resources reconstruct:runtime=...). SLURM may kill a job above its limits.
+# One batch's stages run as one SLURM job (group "batch"), so a batch costs one submission.
 executor: slurm
 jobs: 100
 keep-going: true
@@ -19,10 +18,11 @@ default-resources:
   runtime: 10
 set-resources:
   sample_dataset: {mem_mb: 1000, runtime: 10}
-  ingest_motion: {mem_mb: 1000, runtime: 10}
-  reconstruct_motion: {mem_mb: 1500, runtime: 30}
-  analyse_motion: {mem_mb: 1500, runtime: 30}
-  video_motion: {mem_mb: 1500, runtime: 30}
+  ingest: {mem_mb: 1000, runtime: 60}
+  reconstruct: {mem_mb: 1500, runtime: 240}
+  analysis: {mem_mb: 1500, runtime: 120}
+  video: {mem_mb: 1500, runtime: 240}
+  table_parts: {mem_mb: 1000, runtime: 30}
   tables: {mem_mb: 2000, runtime: 20}
   privacy: {mem_mb: 1000, runtime: 10}
   index: {mem_mb: 1000, runtime: 10}
@@ -30,7 +30,8 @@ set-resources:
   release: {mem_mb: 2000, runtime: 30}
   model_exports: {mem_mb: 1000, runtime: 10}
 groups:
-  ingest_motion: motion
-  reconstruct_motion: motion
-  analyse_motion: motion
-  video_motion: motion
+  ingest: batch
+  reconstruct: batch
+  analysis: batch
+  video: batch
+  table_parts: batch

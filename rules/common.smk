@@ -12,7 +12,7 @@ from motiondb.options import from_config
 from motiondb.raw.loader import validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
 from motiondb.raw.messages import problems_report
-from motiondb.raw.planning import definition_files, motion_folders
+from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
 from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
@@ -49,14 +49,25 @@ def motion_ids():
 
 @cache
 def _motion_folders():
-    """The raw dataset's motion folders, listed once; its problems are printed once (a short
-    list; not fatal: the motions concerned fail alone)."""
+    """The raw dataset's motion folders, listed once; the problems planning sees are printed
+    once (a short list; not fatal: the motions concerned fail alone): those of the dataset's
+    names and dataset, subject, object and marker set files, and motion files that cannot be
+    read. A motion's other problems are its failure when ingested (`motiondb validate` lists
+    every problem up front); planning reads each motion.yaml once, so it stays cheap."""
+    folders = motion_folders(RAW)
     problems = validate_dataset(
-        RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW)
+        RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW), motions=False
     ) + [str(e) for e in marker_set_problems(RAW)]
+    problems += [spec.problem for m in folders.ids if (spec := _planned(m)).problem]
     if problems:
-        print(problems_report(RAW, problems), file=sys.stderr)
-    return motion_folders(RAW)
+        print(problems_report(RAW, sorted(problems)), file=sys.stderr)
+    return folders
+
+
+@cache
+def _planned(motion):
+    """What a motion's ingestion reads, as far as its motion.yaml can be read."""
+    return planned_inputs(RAW, motion)
 
 
 def _batches():
@@ -82,7 +93,8 @@ def batch_motions(wildcards):
 def batch_raw_inputs(wildcards):
     """Raw files the ingestion of a batch reads (motiondb.jobs.ingest.raw_inputs of each of its
     motions, and dataset.yaml). Later stages read what ingestion found in its manifests."""
-    files = {str(path) for m in batch_motions(wildcards) for path in raw_inputs(RAW, m)}
+    files = {str(path) for m in batch_motions(wildcards)
+             for path in raw_inputs(RAW, m, _planned(m))}
     return {"dataset": raw("dataset.yaml"), "files": sorted(files)}
 
 

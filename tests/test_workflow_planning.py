@@ -48,10 +48,13 @@ def test_a_dry_run_plans_the_motions_and_reports_the_problems(
     motions = ["walk_00000", "walk_00001", "walk_00002", "walk_00003"]  # no other folder
     assert sorted(planned) == sorted(batches(motions, defaults().batches))
     assert "Traceback" not in run.stderr and "Exception" not in run.stderr
-    head = f"MotionDB: the raw dataset {hostile} has 10 problem(s); the motions concerned fail"
+    # the names, and the motion files that cannot be read; walk_00003's schema problems are
+    # its failure when ingested (planning reads each motion.yaml once and checks no schema)
+    head = f"MotionDB: the raw dataset {hostile} has 8 problem(s); the motions concerned fail"
     assert head in run.stderr
     for shown in ("UPPER", "café", "x..y", "walk\\u202e", "walk\\n/motion.yaml", "linked"):
         assert f"{hostile}/motions/{shown}" in run.stderr
     assert "walk_00001/motion.yaml: expected UTF-8 text, found the byte 0xe0" in run.stderr
+    assert "walk_00002/motion.yaml" in run.stderr and "walk_00003" not in run.stderr
     assert "... and" not in run.stderr  # at most 10 are shown
     assert ".hidden-motion" not in run.stderr + run.stdout

@@ -17,7 +17,7 @@ from motiondb.manifest import write_manifest
 from motiondb.raw import markersets
 from motiondb.raw.ingest import failed_ingest, ingest_motion
 from motiondb.raw.loader import load_object, load_subject
-from motiondb.raw.planning import planned_inputs
+from motiondb.raw.planning import PlannedInputs, planned_inputs
 from motiondb.stage import guarded, public_message
 from motiondb.taxonomy import Tree
 
@@ -34,13 +34,15 @@ def _object_mesh(root: Path, definition: Path) -> tuple[Path, ...]:
         return ()
 
 
-def raw_inputs(root: str | Path, motion_id: str) -> tuple[Path, ...]:
+def raw_inputs(root: str | Path, motion_id: str,
+               spec: PlannedInputs | None = None) -> tuple[Path, ...]:
     """Raw files one motion's ingestion reads, as named below ``root``: its motion.yaml, its
     files, static trials, videos and their blur override files, the subjects, objects (and
-    their meshes) and dataset marker sets it names. A motion with problems still gets the
-    inputs it names, so that fixing them reruns it."""
+    their meshes) and dataset marker sets it names (``spec``: the motion's planned inputs when
+    already read). A motion with problems still gets the inputs it names, so that fixing them
+    reruns it."""
     root = Path(root)
-    spec = planned_inputs(root, motion_id)
+    spec = spec or planned_inputs(root, motion_id)
     meshes = [m for p in spec.definitions if p.parent.name == "objects"
               for m in _object_mesh(root, p)]
     return (root / "motions" / motion_id / "motion.yaml",

@@ -73,8 +73,10 @@ def load_dataset(
     *,
     resolve_tag: TagResolver | None = None,
     marker_sets: Collection[str] | None = None,
+    motions: bool = True,
 ) -> RawDataset:
-    """Load and check the whole raw dataset at `root`.
+    """Load and check the whole raw dataset at `root` (without its motions when `motions` is
+    false: the dataset, subject and object files and the names in the folder only).
 
     `resolve_tag` maps a tag term to its node id, raising InputError for unknown terms (None:
     tags are not checked); `marker_sets` are the known marker set names (None: not checked).
@@ -91,10 +93,10 @@ def load_dataset(
         marker_sets=marker_sets,
     )
     errors = [*layout_errors(raw), *context.dependency_errors()]
-    motions: list[MotionSpec] = []
-    for motion_id in raw.motions.folders:
+    loaded: list[MotionSpec] = []
+    for motion_id in raw.motions.folders if motions else ():
         try:
-            motions.append(_checked_motion(raw, motion_id, read_motion(raw, motion_id), context))
+            loaded.append(_checked_motion(raw, motion_id, read_motion(raw, motion_id), context))
         except DatasetError as exc:
             errors.extend(exc.errors)
     return RawDataset(
@@ -102,7 +104,7 @@ def load_dataset(
         info=info,
         subjects=_valid(context.subjects, Subject),
         objects=_valid(context.objects, ObjectModel),
-        motions=tuple(motions),
+        motions=tuple(loaded),
         problems=tuple(sorted((Problem.of(e) for e in errors), key=lambda p: p.path)),
     )
 
@@ -176,10 +178,13 @@ def validate_dataset(
     *,
     resolve_tag: TagResolver | None = None,
     marker_sets: Collection[str] | None = None,
+    motions: bool = True,
 ) -> list[str]:
-    """Every problem of the raw dataset at `root` as a message, sorted by file; [] if valid."""
+    """Every problem of the raw dataset at `root` as a message, sorted by file; [] if valid
+    (of its motions too unless `motions` is false)."""
     try:
-        dataset = load_dataset(root, resolve_tag=resolve_tag, marker_sets=marker_sets)
+        dataset = load_dataset(root, resolve_tag=resolve_tag, marker_sets=marker_sets,
+                               motions=motions)
     except DatasetError as exc:
         return [str(error) for error in exc.errors]
     return [problem.message for problem in dataset.problems]

@@ -48,6 +48,8 @@ class PlannedInputs(NamedTuple):
     """Its videos and their blur override files (<video stem>.blur.yaml) that exist."""
     definitions: tuple[Path, ...]
     """The subject, object and marker set files it names (that exist)."""
+    problem: str | None = None
+    """Why its motion.yaml cannot be read, when it cannot (ingestion reports every problem)."""
 
 
 def motion_folders(root: str | Path) -> MotionFolders:
@@ -93,10 +95,11 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
     name, so that fixing them reruns it."""
     raw = RawFolder(Path(root))
     folder = raw.root / MOTIONS_DIR / motion_id
+    problem = None
     try:
         doc = read_yaml(inside(raw, folder / MOTION_FILE))
-    except InputError:
-        doc = None
+    except InputError as exc:
+        doc, problem = None, str(exc)
     named = named_files(doc)
     files = [n for n in named if is_data_file(raw, folder, n.path)]
     overrides = [str(blur_overrides_of(PurePosixPath(normal_path(n.path))))
@@ -112,6 +115,7 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
             *(folder / o for o in overrides if is_data_file(raw, folder, o)),
         ),
         definitions=tuple(p for p in definitions if raw.holds(p)),
+        problem=problem,
     )
 
 

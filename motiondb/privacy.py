@@ -401,13 +401,14 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
     the visibility of their sources withholds, listed files whose bytes are withheld. Memory:
     a row group at a time, and the motions' visibility."""
     findings = []
+    paths = {name: [files] if isinstance(files, (str, Path)) else files
+             for name, files in paths.items()}
     motions = {}
     if "motions" in paths:
         motions = {"motions": pa.concat_tables(
             pq.read_table(p, columns=["motion_id", "data_visibility"])
             for p in paths["motions"])}
     for name, files in sorted(paths.items()):
-        files = [files] if isinstance(files, (str, Path)) else files
         for path in files:
             path = Path(path)
             label = name if len(files) == 1 and path.stem == name else f"{name}/{path.stem}"

@@ -652,7 +652,8 @@ def _load_everything(root: Path) -> tuple[list[str], list[Any], list[Any], list[
     folders = motion_folders(root)
     planned = [*definition_files(root)]
     for name in (*folders.ids, *folders.rejected):
-        planned += [p for group in planned_inputs(root, name) for p in group]
+        spec = planned_inputs(root, name)
+        planned += [*spec.files, *spec.videos, *spec.definitions]
         try:
             spec = load_motion(root, name, **_options())
         except InputError as exc:

@@ -29,6 +29,7 @@ from lab import (
 )
 
 from motiondb.db import index
+from motiondb.jobs.batches import batch_of
 from motiondb.layout import Layout
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release.archive import build_release
@@ -76,7 +77,8 @@ def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
     assert summary.startswith("MotionDB: 5 motions, 2 ok, 3 failed")
     for motion, stage in FAILED.items():
         assert f"{motion} [{stage}]: " in summary
-    assert "wildcards: motion=walk_00002" in run.stdout + run.stderr  # job blocks are shown
+    # job blocks are shown: a job that fails names its batch, whose log names the motions
+    assert f"wildcards: batch={batch_of('walk_00002', 32)}" in run.stdout + run.stderr
 
 
 def test_errors_name_the_file_and_no_local_path(lab) -> None:

@@ -29,7 +29,7 @@ from conftest import snakemake
 from motiondb import cli
 from motiondb.db.tables import TABLES, to_arrow, write_table
 from motiondb.errors import InputError
-from motiondb.layout import Layout
+from motiondb.layout import PARTITIONED, Layout
 from motiondb.privacy import PrivacyError, load_gate
 from motiondb.release.archive import (
     MB,
@@ -169,9 +169,14 @@ def test_manifests_and_layout(unpacked: Path, workflow_results: Path, release_di
     for name in ("README.md", "LICENSE", "CITATION.cff", "datapackage.json", "croissant.json",
                  "views.sql", "taxonomy/motion_description_tree.yaml"):
         assert (unpacked / name).is_file(), name
-    produced = {p.name for p in (workflow_results / "tables").glob("*.parquet")}
+    produced = {p.name for p in (workflow_results / "tables").iterdir()}
     assert {p.name for p in (unpacked / "tables").iterdir()} == produced & {
-        f"{n}.parquet" for n in TABLES}
+        Layout(workflow_results).table(n).name for n in TABLES}
+    for name in PARTITIONED:  # every part, byte for byte
+        parts = Layout(workflow_results).table_files(name)
+        assert parts and [p.name for p in sorted((unpacked / "tables" / name).iterdir())] == [
+            p.name for p in parts]
+        assert all(_sha(unpacked / "tables" / name / p.name) == _sha(p) for p in parts)
     for xml in sorted((workflow_results / "motions").glob("*/motion.xml")):
         shipped = unpacked / "motions" / xml.parent.name / "motion.xml"
         assert shipped.read_bytes() == xml.read_bytes()
@@ -256,6 +261,11 @@ def test_release_gate_finds_private_values(workflow_results: Path) -> None:
         check_private(leaky, gate)
 
 
+def _published_tables(unpacked: Path) -> set[str]:
+    """Names of the tables below the release's tables/: files and folders of parts."""
+    return {p.stem for p in (unpacked / "tables").iterdir()}
+
+
 def test_datapackage_validates_with_frictionless(unpacked: Path, workflow_results: Path) -> None:
     descriptor = unpacked / "datapackage.json"
     assert frictionless.Package.validate_descriptor(str(descriptor)).valid
@@ -269,7 +279,12 @@ def test_datapackage_validates_with_frictionless(unpacked: Path, workflow_result
     assert units == {"subject_id": None, "sex": None, "age_years": "year", "height_m": "m",
                      "mass_kg": "kg"}
     names = {r.name for r in package.resources}
-    assert names == {p.stem for p in (unpacked / "tables").glob("*.parquet")}
+    assert names == _published_tables(unpacked)
+    parted = next(r for r in document["resources"] if r["name"] == "markers")
+    assert parted["path"] == [f"tables/markers/{p.name}" for p in
+                              sorted((unpacked / "tables" / "markers").iterdir())]
+    assert parted["bytes"] == sum(p.stat().st_size for p in (unpacked / "tables" /
+                                                             "markers").iterdir())
     # frictionless reads Parquet through pyarrow, so it cannot count bytes or hash them
     # (motiondb verify and the manifests check those); its row checks run on small tables
     checklist = frictionless.Checklist(skip_errors=["byte-count", "hash-count"])
@@ -279,11 +294,13 @@ def test_datapackage_validates_with_frictionless(unpacked: Path, workflow_result
         fields = {f.name: f for f in resource.schema.fields}
         assert list(fields) == [c.name for c in table.columns]
         assert fields[table.columns[0].name].description == table.columns[0].description
+        if resource.multipart:  # frictionless reads one Parquet file per resource
+            continue
         if pq.read_metadata(unpacked / resource.path).num_rows <= 500:
             report = resource.validate(checklist)
             assert report.valid, report.flatten(["type", "note"])
             checked += 1
-    assert checked >= 10
+    assert checked >= 8
     broken = json.loads(descriptor.read_text())
     subjects = next(r for r in broken["resources"] if r["name"] == "subjects")
     subjects["schema"]["fields"][0]["type"] = "integer"  # subject ids are text
@@ -302,8 +319,9 @@ def test_croissant_validates_with_mlcroissant(unpacked: Path) -> None:
         e["subject_id"] for e in expected]
     assert [r["subjects/height_m"] for r in records] == [e["height_m"] for e in expected]
     document = json.loads(path.read_text())
-    assert {r["@id"] for r in document["recordSet"]} == {
-        p.stem for p in (unpacked / "tables").glob("*.parquet")}
+    assert {r["@id"] for r in document["recordSet"]} == _published_tables(unpacked)
+    markers = list(dataset.records("markers"))
+    assert len(markers) == pq.read_table(unpacked / "tables" / "markers").num_rows
     unlicensed = {k: v for k, v in document.items() if k != "license"}
     assert any("license" in w for w in mlc.Dataset(jsonld=unlicensed).metadata.ctx.issues.warnings)
     document["recordSet"][0]["field"][0]["source"]["fileObject"]["@id"] = "tables/none.parquet"
@@ -317,11 +335,10 @@ def test_views_sql_recreates_duckdb_views(unpacked: Path, monkeypatch) -> None:
     con.execute((unpacked / "views.sql").read_text())
     views = {r[0] for r in con.execute(
         "SELECT view_name FROM duckdb_views() WHERE NOT internal").fetchall()}
-    tables = sorted((unpacked / "tables").glob("*.parquet"))
-    assert views == {p.stem for p in tables}
-    for path in tables:
+    assert views == _published_tables(unpacked)
+    for path in sorted((unpacked / "tables").iterdir()):
         (count,) = con.execute(f'SELECT count(*) FROM "{path.stem}"').fetchone()
-        assert count == pq.read_metadata(path).num_rows, path.stem
+        assert count == pq.read_table(path).num_rows, path.stem
     comment = con.execute("SELECT comment FROM duckdb_columns() WHERE table_name = 'subjects' "
                           "AND column_name = 'height_m'").fetchone()[0]
     assert comment == "body height, m"

@@ -22,7 +22,7 @@ from motiondb.body.kinematics import build, segment_poses
 from motiondb.body.model import load_model, scale
 from motiondb.db import index, tables
 from motiondb.db.search import motion_ids
-from motiondb.layout import Layout
+from motiondb.layout import TABLES, Layout
 from motiondb.privacy import load_gate
 from motiondb.recon.calibration import subject_model
 from motiondb.resources import PROJECT_ROOT
@@ -318,7 +318,7 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
     columns = {name: [row[name] for row in motions] for name in motions[0]}
     tables.write_table(str(results / "tables" / "motions.parquet"),
                        tables.to_arrow("motions", columns))
-    index.build_index({p.stem: p for p in (results / "tables").glob("*.parquet")}, load_tree(), db)
+    index.build_index({n: Layout(results).table(n) for n in TABLES}, load_tree(), db)
     second = build_site(results, out, index=db, gate=load_gate(raw / "subjects"))
     changed = sorted(p.relative_to(out).as_posix() for p, t in before.items()
                      if p.stat().st_mtime_ns != t)

@@ -30,7 +30,7 @@ from lab import (
 
 from motiondb.db import index
 from motiondb.jobs.batches import batch_of
-from motiondb.layout import Layout
+from motiondb.layout import TABLES, Layout
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release.archive import build_release
 from motiondb.sample.writer import SUBJECTS
@@ -168,8 +168,8 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
                                [comments])
     pq.write_table(table, copy / "tables" / "motions.parquet")
     gate = load_gate(raw / "subjects", copy / "reports" / "privacy.json")
-    tables = {p.stem: p for p in (copy / "tables").glob("*.parquet")}
-    (finding,) = check_tables(gate, tables)
+    tables = {name: Layout(copy).table(name) for name in TABLES}
+    (finding,) = check_tables(gate, {n: Layout(copy).table_files(n) for n in TABLES})
     assert str(finding) == ("tables/motions.parquet: column comment, row 0 "
                             "(motion_id=walk_00000): contains subject s02's private.name; "
                             "not publishable")

@@ -324,7 +324,8 @@ def test_croissant_validates_with_mlcroissant(unpacked: Path) -> None:
     assert len(markers) == pq.read_table(unpacked / "tables" / "markers").num_rows
     unlicensed = {k: v for k, v in document.items() if k != "license"}
     assert any("license" in w for w in mlc.Dataset(jsonld=unlicensed).metadata.ctx.issues.warnings)
-    document["recordSet"][0]["field"][0]["source"]["fileObject"]["@id"] = "tables/none.parquet"
+    subjects = next(r for r in document["recordSet"] if r["@id"] == "subjects")
+    subjects["field"][0]["source"]["fileObject"]["@id"] = "tables/none.parquet"
     with pytest.raises(mlc.ValidationError, match=r"none\.parquet"):
         mlc.Dataset(jsonld=document)
 

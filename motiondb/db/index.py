@@ -15,10 +15,11 @@ tree. It holds
   of a motion's fit error, which the site reads too: :func:`fit_errors`),
   ``search_subjects`` and ``search_objects`` (subject and object facets by ``motion_key``; the
   text facets' columns hold their values folded by :func:`motiondb.db.query.fold`),
-  ``search_pages`` (a row per page of :data:`~motiondb.db.pages.PAGE_BITS` motion keys, with
-  ``BIT`` strings of a bit per motion: ``all_bits`` set for every motion, ``no_bits`` for none,
-  ``has_video``, ``has_force``, ``has_imu``, and ``tag_<n>`` for the motions tagged with the
-  tree's node ``n`` or a node below it) and ``search_rows`` (the ``motions`` rows by
+  ``search_pages`` (a row per page of :data:`~motiondb.db.pages.PAGE_BITS` (64) motion keys,
+  in page order, with ``UBIGINT`` bitmaps of a bit per motion, bit ``k % 64`` for motion
+  ``k``: ``all_bits`` set for every motion, ``no_bits`` for none, ``has_video``,
+  ``has_force``, ``has_imu``, and ``tag_<n>`` for the motions tagged with the tree's node
+  ``n`` or a node below it) and ``search_rows`` (the ``motions`` rows by
   ``motion_key`` with the full paths of their own tags as ``tags``);
 - macros ``motions_under(term)`` (motion ids tagged at or below the node with this full path or
   id) and ``subtree(term)`` (the node ids of that subtree);
@@ -53,6 +54,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import itertools
 import os
 import re
 import time
@@ -60,12 +62,13 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import duckdb
+import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from duckdb.sqltypes import VARCHAR
 
-from motiondb.db.pages import PAGE_BITS, bits_sql, page_sql
+from motiondb.db.pages import PAGE_BITS, bitmap, bits_sql, page_sql
 from motiondb.db.query import FACETS, fold
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError
@@ -89,7 +92,7 @@ __all__ = [
 ]
 
 FORMAT = "motiondb-index"
-VERSION = 3
+VERSION = 4
 DEFAULT_INDEX = Path("results") / "index" / "motiondb.duckdb"
 PER_FRAME_KEYS = frozenset({"frame", "sample"})
 """A table whose primary key has one of these columns is per frame or sample: large."""
@@ -577,6 +580,22 @@ def _fold(values: pa.ChunkedArray) -> pa.Array:
     return folded.take(coded.indices)
 
 
+def _tag_bitmaps(con: duckdb.DuckDBPyConnection, pages: int) -> pa.Table:
+    """``page`` and ``tag_<n>``: the bitmap pages of the motions in ``_tagged`` at or below
+    each node ``n`` (the node keys ``n..last_key``), made with NumPy a node at a time."""
+    tagged = con.execute("SELECT node_key, motion_key FROM _tagged").fetchnumpy()
+    last = con.execute("SELECT last_key FROM tree_nodes ORDER BY node_key").fetchnumpy()["last_key"]
+    narrow = tagged["node_key"].astype(np.min_scalar_type(len(last)))
+    order = np.argsort(narrow, kind="stable")  # a radix sort for up to 65,536 nodes
+    motions = tagged["motion_key"][order]
+    starts = np.searchsorted(narrow[order], np.arange(len(last) + 1))
+    own = np.stack([bitmap(motions[a:b], pages) for a, b in itertools.pairwise(starts)])
+    columns = {"page": pa.array(np.arange(pages, dtype=np.int32))}
+    for node, end in enumerate(last):
+        columns[f"tag_{node}"] = pa.array(np.bitwise_or.reduce(own[node : end + 1], axis=0))
+    return pa.table(columns)
+
+
 def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
     """search_rows, search_motions, search_pages, search_subjects, search_objects, index_info."""
     con.create_function("motiondb_fold", _fold, [VARCHAR], VARCHAR, type="arrow")
@@ -620,34 +639,24 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
         ORDER BY mo.motion_key
     """)
     page, bits = page_sql("m.motion_key"), bits_sql("m.motion_key")
-    con.execute(f"""
-        CREATE TEMP TABLE _tag_pages AS
-        SELECT c.node_key, {page} AS page, {bits} AS bits
-        FROM _tagged AS m JOIN (
-            SELECT a.node_key, d.node_key AS descendant FROM tree_closure
-            JOIN tree_nodes AS a ON a.node_id = ancestor
-            JOIN tree_nodes AS d ON d.node_id = descendant
-        ) AS c ON c.descendant = m.node_key
-        GROUP BY c.node_key, page
-    """)
+    count = con.execute("SELECT count(*) FROM _keyed").fetchone()[0]
+    con.register("_arrow", _tag_bitmaps(con, -(-count // PAGE_BITS)))
     nodes = range(con.execute("SELECT count(*) FROM tree_nodes").fetchone()[0])
-    tags = ", ".join(f'coalesce(t."{n}", u.no_bits) AS tag_{n}' for n in nodes)
     con.execute(f"""
         CREATE TABLE search_pages AS
         WITH u AS (
-            SELECT {page} AS page, {bits} AS all_bits, bitstring('0', {PAGE_BITS}) AS no_bits,
+            SELECT {page} AS page, {bits} AS all_bits, 0::UBIGINT AS no_bits,
                    {", ".join(f"{bits} FILTER (WHERE m.has_{h}) AS has_{h}" for h in HAS)}
             FROM _keyed AS m GROUP BY page
         )
         SELECT u.page, u.all_bits, u.no_bits,
-               {", ".join(f"coalesce(u.has_{h}, u.no_bits) AS has_{h}" for h in HAS)}, {tags}
-        FROM u LEFT JOIN (
-            PIVOT _tag_pages ON node_key IN ({", ".join(map(str, nodes))})
-            USING any_value(bits) GROUP BY page
-        ) AS t ON t.page = u.page
+               {", ".join(f"coalesce(u.has_{h}, u.no_bits) AS has_{h}" for h in HAS)},
+               {", ".join(f"t.tag_{n}" for n in nodes)}
+        FROM u JOIN _arrow AS t ON t.page = u.page
         ORDER BY u.page
     """)
-    for temporary in ("_tag_pages", "_tagged", "_keyed"):
+    con.unregister("_arrow")
+    for temporary in ("_tagged", "_keyed"):
         con.execute(f"DROP TABLE {temporary}")
     con.execute(f"""
         CREATE TABLE search_subjects AS

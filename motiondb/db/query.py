@@ -88,13 +88,14 @@ evaluating it against the index, is a QueryError.
 Compilation. :func:`compile_query` turns a query into one parameterised DuckDB statement over
 the index's search tables (built by :mod:`motiondb.db.index`; :mod:`motiondb.db.search` runs
 the statement). Sets of motions are bitmap pages (:mod:`motiondb.db.pages`): ``search_pages``
-has a row per page of motion keys. A tag is the page's column ``tag_<n>`` for the node
+has a row per page of 64 motion keys, each set a ``UBIGINT`` with a bit per motion. A tag is
+the page's column ``tag_<n>`` for the node
 at position ``n`` of the tree (the motions tagged with the node or a node below it, computed
 when the index is built), ``has:`` its column ``has_<value>``; the other facets are aggregated
 from their search table, one joined subquery per table with a column
-``bitstring_agg(...) FILTER (WHERE <predicate>)`` per distinct facet. AND, OR and NOT are ``&``,
-``|`` and ``~`` (masked with the page's ``all_bits``), so ``SELECT u.page, <bits> FROM
-search_pages u ... ORDER BY u.page`` is exactly the set algebra above, a page at a time. Chains
+``bit_or(1::UBIGINT << ...) FILTER (WHERE <predicate>)`` per distinct facet. AND, OR and NOT
+are ``&``, ``|`` and ``~`` (masked with the page's ``all_bits``), so ``SELECT u.page, <bits>
+FROM search_pages u ...`` is exactly the set algebra above, a page at a time. Chains
 of AND and OR are flattened, their repeated operands dropped and the rest combined as a
 balanced tree, and ``NOT NOT x`` is ``x``, so the SQL expression nests about
 ``MAX_DEPTH * (2 + log2(terms))`` levels at most, well within DuckDB's limit of 1000.
@@ -597,10 +598,10 @@ class _Parser:
 class CompiledQuery:
     """Parameterised SQL of a query's matches as bitmap pages, its parameters and parse tree.
 
-    The statement yields ``(page, bits)`` for every page of ``search_pages`` in order: bit ``i``
-    of ``bits`` (a ``BIT`` string of :data:`~motiondb.db.pages.PAGE_BITS`) is set when the
-    motion with ``motion_key = page * PAGE_BITS + i`` matches. ``query`` is the text it was
-    compiled from.
+    The statement yields ``(page, bits)`` for every page of ``search_pages``, in no particular
+    order: bit ``i`` of ``bits`` (a ``UBIGINT``, value ``1 << i``, ``i`` below
+    :data:`~motiondb.db.pages.PAGE_BITS`) is set when the motion with
+    ``motion_key = page * PAGE_BITS + i`` matches. ``query`` is the text it was compiled from.
     """
 
     sql: str
@@ -619,7 +620,7 @@ def compile_query(query: str, tree: Tree, *, facets: bool = True) -> CompiledQue
     terms = _Terms({node.id: k for k, node in enumerate(tree.nodes)})
     bits = terms.bits(expr)
     joins, params = terms.joins()
-    sql = f"SELECT u.page, {bits} AS bits\nFROM search_pages AS u{joins}\nORDER BY u.page"
+    sql = f"SELECT u.page, {bits} AS bits\nFROM search_pages AS u{joins}"
     return CompiledQuery(sql, params, expr, query)
 
 

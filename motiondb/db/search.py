@@ -2,13 +2,15 @@
 
 The connection is an index (:func:`motiondb.db.index.connect`) or the in-memory database of
 :func:`motiondb.db.index.annotations_database`. :func:`matching_keys` runs a compiled query and
-expands its bitmap pages into motion keys; :func:`motion_ids` and :func:`search` fetch only the
-matching rows. Every failure, in the query or in evaluating it, is a
-:class:`~motiondb.db.query.QueryError`.
+expands its bitmap pages into motion keys; :func:`matching_ids` (an Arrow array) and
+:func:`motion_ids` (a list) take their ids from the array of every id by key, read once per
+read-only connection, and :func:`search` fetches the matching rows. Every failure, in the
+query or in evaluating it, is a :class:`~motiondb.db.query.QueryError`.
 """
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,10 +27,12 @@ from motiondb.taxonomy import Tree
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["matching_keys", "motion_ids", "search"]
+__all__ = ["matching_ids", "matching_keys", "motion_ids", "search"]
 
 _HITS = "_motiondb_hits"
 """Name under which the matching motion keys are registered on the connection."""
+_IDS: weakref.WeakKeyDictionary[duckdb.DuckDBPyConnection, pa.Array] = weakref.WeakKeyDictionary()
+"""The ids of :func:`_all_ids`, by read-only connection."""
 
 
 @contextmanager
@@ -47,9 +51,33 @@ def _evaluating(query: str) -> Iterator[None]:
 
 def matching_keys(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> np.ndarray:
     """The ``motion_key`` values (ascending, int32) of the motions a compiled query matches."""
+    found = _pages(con, compiled)
+    return pages.keys(found["page"], found["bits"])
+
+
+def _pages(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> dict[str, np.ndarray]:
+    """The ``page`` and ``bits`` columns of a compiled query's result (in no order)."""
     with _evaluating(compiled.query):
-        rows = con.execute(compiled.sql, compiled.params).fetchall()
-    return pages.keys(rows)
+        return con.execute(compiled.sql, compiled.params).fetchnumpy()
+
+
+def _all_ids(con: duckdb.DuckDBPyConnection) -> pa.Array:
+    """Every ``motion_id`` of ``search_motions`` at the position of its ``motion_key``.
+
+    Kept for the life of a read-only connection (an index, which cannot change while open), so
+    only its first query reads them.
+    """
+    ids = _IDS.get(con)
+    if ids is None:
+        ids = (
+            con.sql("SELECT motion_id FROM search_motions ORDER BY motion_key")
+            .to_arrow_table()
+            .column(0)
+            .combine_chunks()
+        )
+        if con.execute("SELECT current_setting('access_mode')").fetchone()[0] == "read_only":
+            _IDS[con] = ids
+    return ids
 
 
 @contextmanager
@@ -62,20 +90,21 @@ def _registered(con: duckdb.DuckDBPyConnection, keys: np.ndarray) -> Iterator[No
         con.unregister(_HITS)
 
 
+def matching_ids(
+    con: duckdb.DuckDBPyConnection, query: str, tree: Tree, *, facets: bool = True
+) -> pa.StringArray:
+    """Ids of the motions matching ``query`` (sorted) as an Arrow array, on an open connection."""
+    found = _pages(con, compile_query(query, tree, facets=facets))
+    with _evaluating(query):
+        ids = _all_ids(con)
+    return ids.filter(pages.flags(found["page"], found["bits"], len(ids)))
+
+
 def motion_ids(
     con: duckdb.DuckDBPyConnection, query: str, tree: Tree, *, facets: bool = True
 ) -> list[str]:
-    """Ids of the motions matching ``query`` (sorted), on an open index connection."""
-    keys = matching_keys(con, compile_query(query, tree, facets=facets))
-    with _evaluating(query), _registered(con, keys):
-        hits = con.sql(
-            f"SELECT m.motion_key, m.motion_id FROM search_motions AS m SEMI JOIN {_HITS} AS h "
-            "ON h.motion_key = m.motion_key"
-        ).to_arrow_table()
-    found, ids = hits.column("motion_key").to_numpy(), hits.column("motion_id")
-    if np.any(found[1:] < found[:-1]):  # a join keeps no order; sorting here beats ORDER BY
-        ids = ids.take(np.argsort(found, kind="stable"))
-    return ids.to_pylist()
+    """Ids of the motions matching ``query`` (sorted), on an open connection."""
+    return matching_ids(con, query, tree, facets=facets).to_pylist()
 
 
 def search(

@@ -1,28 +1,35 @@
 """Query benchmark: index build time and latency of a boolean tag query on synthetic motions.
 
-Writes ``--motions`` synthetic motions (default 1,000,000) with ``--tags`` distinct tags each
-(default 8), drawn with a fixed seed from the project's tree (leaves and inner nodes alike), as
-the published Parquet tables, builds the index from them with :func:`motiondb.db.index.build_index`
-(timed: wall-clock seconds), then times a 5-term boolean query with subtree terms ``--runs``
-times on a read-only connection, each run (parse, resolve, compile, execute, fetch) as
+Writes ``--motions`` synthetic motions (default 1,000,000; 10,000,000 fit in 23 GB) with
+``--tags`` tags each (default 8), drawn with a fixed seed from the project's tree (leaves and
+inner nodes alike), as the published Parquet tables, builds the index from them with
+:func:`motiondb.db.index.build_index` (timed: wall-clock seconds, process CPU seconds, peak
+resident memory of the process so far), then times a 5-term boolean query with subtree terms
+``--runs`` times on a read-only connection, each run (parse, resolve, compile, execute, fetch) as
 
-- ``motion_ids``: :func:`motiondb.db.search.motion_ids`, the sorted id strings of all matches;
+- ``matching_ids``: :func:`motiondb.db.search.matching_ids`, all matching ids (sorted) as an
+  Arrow array;
+- ``motion_ids``: :func:`motiondb.db.search.motion_ids`, the same as a list of Python strings;
 - ``matching set``: :func:`motiondb.db.search.matching_keys`, the matches as motion keys only;
-- the same two with the previous SQL shape as the baseline: ``tag_bits_<w>`` UBIGINT columns
+- the same three with the previous SQL shape as the baseline: ``tag_bits_<w>`` UBIGINT columns
   (bit ``k % 64`` of column ``k // 64`` for node ``k`` and its ancestors) in one row per motion,
   tested row by row (``SELECT motion_id ... WHERE (tag_bits_1 & ?) <> 0 AND ... ORDER BY
-  motion_key``, ``fetchall``), in a table built beside the index from the same data;
+  motion_key``, fetched as Arrow, as a list with ``fetchall``, or counted), in a table built
+  beside the index from the same data;
 
 interleaved run by run, and reports p50 and p95 of the wall-clock latency, p50 of the process
 CPU time (what a busy machine does not inflate as much), and the baseline / new ratios. The
-process is pinned to one core (``bench.__main__``) and DuckDB runs as many threads as the
-process has CPUs. The results are checked against a NumPy evaluation of the query.
+search reads every id once per connection; the first query on a new connection, which pays
+for that, is timed on its own. The process is pinned to one core (``bench.__main__``) and
+DuckDB runs as many threads as the process has CPUs. The results are checked against a NumPy
+evaluation of the query.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import tempfile
 import time
@@ -32,6 +39,7 @@ from pathlib import Path
 import duckdb
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from motiondb.db import index, tables
 from motiondb.db.query import (
@@ -43,7 +51,7 @@ from motiondb.db.query import (
     compile_query,
     parse,
 )
-from motiondb.db.search import matching_keys, motion_ids
+from motiondb.db.search import matching_ids, matching_keys, motion_ids
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import Tree, load_tree
 
@@ -57,12 +65,15 @@ def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.nd
     """Write the tables of ``motions`` tagged motions; returns their node indices.
 
     Each motion draws ``tags`` nodes with replacement; repeats are dropped from motion_tags.
+    Motion ``i`` is ``m<i>`` with at least 7 digits, so the ids sort as their numbers.
     """
     rng = np.random.default_rng(SEED)
     keys = np.sort(rng.integers(0, len(tree), (motions, tags), dtype=np.int32), axis=1)
     first = np.ones(keys.shape, bool)
     first[:, 1:] = keys[:, 1:] != keys[:, :-1]
-    ids = pa.array([f"m{i:07d}" for i in range(motions)], pa.string())
+    digits = pc.cast(pa.array(np.arange(motions)), pa.string())
+    width = max(7, len(str(motions - 1)))
+    ids = pc.binary_join_element_wise("m", pc.utf8_lpad(digits, width, "0"), "")
     node_ids = pa.array([node.id for node in tree.nodes], pa.string())
     n = motions
     columns = {
@@ -96,21 +107,30 @@ def synthetic_tables(folder: Path, tree: Tree, motions: int, tags: int) -> np.nd
 
 def baseline_table(con: duckdb.DuckDBPyConnection, db: Path, tree: Tree) -> None:
     """``baseline_motions(motion_key, motion_id, tag_bits_<w>)`` of the index at ``db``: the
-    previous search layout, one row per motion with its tag closure bits."""
+    previous search layout, one row per motion with its tag closure bits (the OR of its tags'
+    own bits and their ancestors')."""
     con.execute("ATTACH ? AS idx (READ_ONLY)", [str(db)])
-    bits = ",\n".join(
+    words = range(-(-len(tree) // BASELINE_BITS))
+    masks = ",\n".join(
         f"coalesce(bit_or(1::UBIGINT << (a.node_key % {BASELINE_BITS})) FILTER "
         f"(WHERE a.node_key // {BASELINE_BITS} = {w}), 0)::UBIGINT AS tag_bits_{w}"
-        for w in range(-(-len(tree) // BASELINE_BITS))
+        for w in words
+    )
+    bits = ",\n".join(
+        f"coalesce(bit_or(k.tag_bits_{w}), 0)::UBIGINT AS tag_bits_{w}" for w in words
     )
     con.execute(f"""
         CREATE TABLE baseline_motions AS
-        SELECT m.motion_key, m.motion_id, {bits}
+        WITH k AS (
+            SELECT c.descendant AS node_id, {masks}
+            FROM idx.tree_closure AS c JOIN idx.tree_nodes AS a ON a.node_id = c.ancestor
+            GROUP BY c.descendant
+        )
+        SELECT m.motion_key, any_value(m.motion_id) AS motion_id, {bits}
         FROM idx.search_motions AS m
         LEFT JOIN idx.motion_tags AS t ON t.motion_id = m.motion_id
-        LEFT JOIN idx.tree_closure AS c ON c.descendant = t.node_id
-        LEFT JOIN idx.tree_nodes AS a ON a.node_id = c.ancestor
-        GROUP BY m.motion_key, m.motion_id ORDER BY m.motion_key
+        LEFT JOIN k ON k.node_id = t.node_id
+        GROUP BY m.motion_key ORDER BY m.motion_key
     """)
     con.execute("DETACH idx")
 
@@ -129,17 +149,23 @@ def baseline_condition(expr: Expr, keys: dict[str, int], params: list[int]) -> s
     return "(" + joiner.join(baseline_condition(e, keys, params) for e in expr.operands) + ")"
 
 
-def baseline_query(con: duckdb.DuckDBPyConnection, tree: Tree, *, ids: bool) -> list[str] | int:
-    """QUERY the previous way: the sorted ids (``ids``) or the number of matches."""
+def baseline_query(
+    con: duckdb.DuckDBPyConnection, tree: Tree, fetch: str
+) -> pa.Array | list[str] | int:
+    """QUERY the previous way: the sorted ids as an Arrow array (``fetch`` "arrow") or a list
+    ("list"), or the number of matches ("count")."""
     params: list[int] = []
     condition = baseline_condition(
         parse(QUERY, tree), {n.id: k for k, n in enumerate(tree.nodes)}, params
     )
-    if not ids:
+    if fetch == "count":
         sql = f"SELECT count(*) FROM baseline_motions AS m WHERE {condition}"
         return con.execute(sql, params).fetchone()[0]
     sql = f"SELECT m.motion_id FROM baseline_motions AS m WHERE {condition} ORDER BY m.motion_key"
-    return [row[0] for row in con.execute(sql, params).fetchall()]
+    result = con.execute(sql, params)
+    if fetch == "arrow":
+        return result.to_arrow_table().column(0).combine_chunks()
+    return [row[0] for row in result.fetchall()]
 
 
 def brute_force(tree: Tree, keys: np.ndarray) -> int:
@@ -164,6 +190,11 @@ def _timed(run: Callable[[], object]) -> tuple[float, float]:
     return 1000 * (time.perf_counter() - wall), 1000 * (time.process_time() - cpu)
 
 
+def _peak_rss_gb() -> float:
+    """The largest resident memory of this process so far, in GB (Linux: ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9
+
+
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     """Run the query benchmark; print the figures and write them to a file."""
     parser = argparse.ArgumentParser(
@@ -183,29 +214,35 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         folder.mkdir()
         began = time.perf_counter()
         keys = synthetic_tables(folder, tree, args.motions, args.tags)
-        written = time.perf_counter() - began
+        written, tables_rss = time.perf_counter() - began, _peak_rss_gb()
         db = Path(tmp) / "index" / "motiondb.duckdb"
         paths = {name: folder / f"{name}.parquet" for name in index.SEARCH_INPUTS}
         began, build_cpu = time.perf_counter(), time.process_time()
         index.build_index(paths, tree, db)
         build_s, build_cpu = time.perf_counter() - began, time.process_time() - build_cpu
-        size_mb = db.stat().st_size / 1e6
+        build_rss, size_mb = _peak_rss_gb(), db.stat().st_size / 1e6
+        with index.connect(db) as con:
+            stored = index.index_tree(con)
+            con.execute(f"SET threads = {threads}")
+            first = _timed(lambda: matching_ids(con, QUERY, stored))
         with index.connect(db) as con, duckdb.connect(str(Path(tmp) / "baseline.duckdb")) as old:
             for connection in (con, old):
                 connection.execute(f"SET threads = {threads}")
-            stored = index.index_tree(con)
             baseline_table(old, db, stored)
             cases: dict[str, Callable[[], object]] = {
+                "matching_ids": lambda: matching_ids(con, QUERY, stored),
                 "motion_ids": lambda: motion_ids(con, QUERY, stored),
                 "matching set": lambda: matching_keys(con, compile_query(QUERY, stored)),
-                "baseline motion_ids": lambda: baseline_query(old, stored, ids=True),
-                "baseline matching set": lambda: baseline_query(old, stored, ids=False),
+                "baseline matching_ids": lambda: baseline_query(old, stored, "arrow"),
+                "baseline motion_ids": lambda: baseline_query(old, stored, "list"),
+                "baseline matching set": lambda: baseline_query(old, stored, "count"),
             }
             found = motion_ids(con, QUERY, stored)  # warm-up, and the checks
             agree = (
-                found == baseline_query(old, stored, ids=True)
+                found == baseline_query(old, stored, "list")
+                and matching_ids(con, QUERY, stored).equals(baseline_query(old, stored, "arrow"))
                 and len(matching_keys(con, compile_query(QUERY, stored))) == len(found)
-                and baseline_query(old, stored, ids=False) == len(found)
+                and baseline_query(old, stored, "count") == len(found)
             )
             times: dict[str, list[tuple[float, float]]] = {name: [] for name in cases}
             for _ in range(args.runs):
@@ -217,7 +254,7 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     p95 = {name: float(np.percentile([w for w, _ in t], 95)) for name, t in times.items()}
     cpu = {name: statistics.median(c for _, c in t) for name, t in times.items()}
     correct = agree and len(found) == expected and found == sorted(found)
-    passed = p50["motion_ids"] < TARGET_P50_MS
+    passed = p50["matching_ids"] < TARGET_P50_MS
     lines = [
         "# Query benchmark",
         "",
@@ -234,7 +271,10 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         f"| writing the Parquet tables (s) | {written:.1f} |",
         f"| index build (s) | {build_s:.1f} |",
         f"| index build, process CPU (s) | {build_cpu:.1f} |",
+        f"| peak resident memory after the tables / after the build (GB) | {tables_rss:.1f} / "
+        f"{build_rss:.1f} |",
         f"| index size (MB) | {size_mb:.0f} |",
+        f"| first matching_ids on a new connection, reading every id (ms) | {first[0]:.0f} |",
         "",
         f"| query ({args.runs} runs each, interleaved) | p50 ms | p95 ms | CPU p50 ms "
         "| baseline / new (p50) |",
@@ -246,8 +286,9 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         lines.append(f"| {name} | {p50[name]:.1f} | {p95[name]:.1f} | {cpu[name]:.1f} | {ratio} |")
     lines += [
         "",
-        f"Target p50 < {TARGET_P50_MS:g} ms (motion_ids): {'PASS' if passed else 'MISS'} "
-        f"({p50['motion_ids']:.1f} ms wall, {cpu['motion_ids']:.1f} ms CPU)",
+        f"Target p50 < {TARGET_P50_MS:g} ms (matching_ids, all matching ids): "
+        f"{'PASS' if passed else 'MISS'} ({p50['matching_ids']:.1f} ms wall, "
+        f"{cpu['matching_ids']:.1f} ms CPU)",
     ]
     text = "\n".join(lines)
     print(text, flush=True)

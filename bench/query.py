@@ -162,10 +162,9 @@ def baseline_query(
         sql = f"SELECT count(*) FROM baseline_motions AS m WHERE {condition}"
         return con.execute(sql, params).fetchone()[0]
     sql = f"SELECT m.motion_id FROM baseline_motions AS m WHERE {condition} ORDER BY m.motion_key"
-    result = con.execute(sql, params)
     if fetch == "arrow":
-        return result.to_arrow_table().column(0).combine_chunks()
-    return [row[0] for row in result.fetchall()]
+        return con.sql(sql, params=params).to_arrow_table().column(0).combine_chunks()
+    return [row[0] for row in con.execute(sql, params).fetchall()]
 
 
 def brute_force(tree: Tree, keys: np.ndarray) -> int:

@@ -8,10 +8,11 @@ import json
 import random
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from motiondb.cli import main
-from motiondb.db import index
+from motiondb.db import index, pages
 from motiondb.db.pages import PAGE_BITS
 from motiondb.db.query import (
     And,
@@ -25,7 +26,7 @@ from motiondb.db.query import (
     parse,
     tokenize,
 )
-from motiondb.db.search import matching_keys, motion_ids
+from motiondb.db.search import matching_ids, matching_keys, motion_ids
 from motiondb.taxonomy import load_tree
 
 KIT_CSV = "taxonomy/kitml_motion_tags.csv"
@@ -153,11 +154,35 @@ def test_queries_across_pages_equal_brute_force(tree) -> None:
     }
     for text, want in cases.items():
         assert motion_ids(con, text, tree, facets=False) == sorted(want), text
+        assert matching_ids(con, text, tree, facets=False).to_pylist() == sorted(want), text
         keys = matching_keys(con, compile_query(text, tree, facets=False))
         assert keys.tolist() == sorted(key[m] for m in want), text
     assert len(motion_ids(con, "NOT (motion OR modalities OR voice)", tree)) == sum(
         not own for own in tagged.values()
     )
+    con.close()
+
+
+def test_pages_in_any_order_and_with_gaps_give_their_keys() -> None:
+    """A statement's pages may come in any order (it has no ORDER BY) or not at all (empty)."""
+    rng = np.random.default_rng(3)
+    motions = 5 * PAGE_BITS + 9
+    keys = np.flatnonzero(rng.random(motions) < 0.1)
+    bits = pages.bitmap(keys, 6)
+    order = rng.permutation(6)
+    assert pages.keys(order, bits[order]).tolist() == keys.tolist()
+    flags = pages.flags(order, bits[order], motions)
+    assert np.flatnonzero(flags.to_numpy(zero_copy_only=False)).tolist() == keys.tolist()
+    kept = keys[np.isin(keys // PAGE_BITS, [1, 3])]
+    assert pages.keys(np.array([3, 1]), bits[[3, 1]]).tolist() == kept.tolist()
+
+
+def test_a_writable_connection_reads_the_ids_each_time(tree) -> None:
+    """Only a read-only connection keeps the ids between queries: other tables may change."""
+    con = index.annotations_database(tree, [("b", "walk"), ("a", "run")])
+    assert motion_ids(con, "walk OR run", tree, facets=False) == ["a", "b"]
+    con.execute("UPDATE search_motions SET motion_id = 'c' WHERE motion_id = 'b'")
+    assert motion_ids(con, "walk OR run", tree, facets=False) == ["a", "c"]
     con.close()
 
 

@@ -97,6 +97,8 @@ DEFAULT_INDEX = Path("results") / "index" / "motiondb.duckdb"
 PER_FRAME_KEYS = frozenset({"frame", "sample"})
 """A table whose primary key has one of these columns is per frame or sample: large."""
 
+BUILD_MEMORY = "4GB"
+"""DuckDB's memory limit while building an index (sorts and aggregates spill to disk beyond it)."""
 SEARCH_INPUTS = (
     "fit_summary",
     "institutions",
@@ -139,6 +141,7 @@ def build_index(
         con = duckdb.connect(str(tmp))
         try:
             con.execute("SET threads = 1")  # one writer thread: a deterministic file layout
+            con.execute(f"SET memory_limit = '{BUILD_MEMORY}'")  # spills beyond it
             con.execute("SET file_search_path = ?", [str(out.parent.resolve())])
             views: dict[str, str] = {}
             for name in sorted(tables):

@@ -69,12 +69,10 @@ def _all_ids(con: duckdb.DuckDBPyConnection) -> pa.Array:
     """
     ids = _IDS.get(con)
     if ids is None:
-        ids = (
-            con.sql("SELECT motion_id FROM search_motions ORDER BY motion_key")
-            .to_arrow_table()
-            .column(0)
-            .combine_chunks()
-        )
+        table = con.sql("SELECT motion_key, motion_id FROM search_motions").to_arrow_table()
+        keys, ids = table.column(0).to_numpy(), table.column(1).combine_chunks()
+        if np.any(keys != np.arange(len(keys))):  # an index stores them in key order
+            ids = ids.take(np.argsort(keys))
         if con.execute("SELECT current_setting('access_mode')").fetchone()[0] == "read_only":
             _IDS[con] = ids
     return ids

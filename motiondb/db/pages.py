@@ -56,4 +56,5 @@ def keys(pages: np.ndarray, bits: np.ndarray) -> np.ndarray:
     """The motion keys (ascending, int32) set in the bitmap pages ``bits`` numbered ``pages``
     (any order)."""
     dense = words(pages, bits, (int(pages.max()) + 1) * PAGE_BITS if len(pages) else 0)
-    return np.flatnonzero(np.unpackbits(dense.view(np.uint8), bitorder="little")).astype(np.int32)
+    flags = np.unpackbits(dense.view(np.uint8), bitorder="little").view(bool)
+    return np.flatnonzero(flags).astype(np.int32)

@@ -160,7 +160,8 @@ def baseline_query(
     )
     if fetch == "count":
         sql = f"SELECT count(*) FROM baseline_motions AS m WHERE {condition}"
-        return con.execute(sql, params).fetchone()[0]
+        [(count,)] = con.execute(sql, params).fetchall()
+        return count
     sql = f"SELECT m.motion_id FROM baseline_motions AS m WHERE {condition} ORDER BY m.motion_key"
     if fetch == "arrow":
         return con.sql(sql, params=params).to_arrow_table().column(0).combine_chunks()

@@ -642,7 +642,7 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
         ORDER BY mo.motion_key
     """)
     page, bits = page_sql("m.motion_key"), bits_sql("m.motion_key")
-    count = con.execute("SELECT count(*) FROM _keyed").fetchone()[0]
+    [(count,)] = con.execute("SELECT count(*) FROM _keyed").fetchall()
     con.register("_arrow", _tag_bitmaps(con, -(-count // PAGE_BITS)))
     nodes = range(con.execute("SELECT count(*) FROM tree_nodes").fetchone()[0])
     con.execute(f"""

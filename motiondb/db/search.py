@@ -73,7 +73,8 @@ def _all_ids(con: duckdb.DuckDBPyConnection) -> pa.Array:
         keys, ids = table.column(0).to_numpy(), table.column(1).combine_chunks()
         if np.any(keys != np.arange(len(keys))):  # an index stores them in key order
             ids = ids.take(np.argsort(keys))
-        if con.execute("SELECT current_setting('access_mode')").fetchone()[0] == "read_only":
+        [(mode,)] = con.execute("SELECT current_setting('access_mode')").fetchall()
+        if mode == "read_only":
             _IDS[con] = ids
     return ids
 

@@ -127,7 +127,9 @@ def build_index(
     previous index or the complete new one; temporary files of earlier builds that were killed
     are removed first (:func:`remove_leftovers`). ``check`` sees the complete temporary file
     before the rename and stops it by raising (the privacy gate). InputError names a missing
-    table, an unreadable Parquet file or a motion tag that is not a node of the tree.
+    table, an unreadable Parquet file or a motion tag that is not a node of the tree. DuckDB
+    builds with one thread within :data:`BUILD_MEMORY` (10 M motions: about 5 GB resident in
+    all, search bitmaps made with NumPy included).
     """
     out = Path(out)
     missing = [name for name in SEARCH_INPUTS if name not in tables]

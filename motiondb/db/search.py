@@ -62,7 +62,8 @@ def _pages(con: duckdb.DuckDBPyConnection, compiled: CompiledQuery) -> dict[str,
 
 
 def _all_ids(con: duckdb.DuckDBPyConnection) -> pa.Array:
-    """Every ``motion_id`` of ``search_motions`` at the position of its ``motion_key``.
+    """Every ``motion_id`` of ``search_motions`` at the position of its ``motion_key`` (the
+    keys are ``0..n-1``, as the index numbers them).
 
     Kept for the life of a read-only connection (an index, which cannot change while open), so
     only its first query reads them.

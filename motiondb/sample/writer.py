@@ -928,7 +928,9 @@ def _write_parquet(path: Path, table: pa.Table) -> None:
     write_atomic(path, sink.getvalue().to_pybytes())
 
 
-def _write_take(root: Path, take: Take, meta: dict, rng: np.random.Generator) -> None:
+def _write_take(
+    root: Path, take: Take, meta: dict, rng: np.random.Generator, video: bool = True
+) -> None:
     folder = root / "motions" / take.motion_id
     labels, points = _c3d_markers(take, rng)
     events = [e for s in take.subjects for e in _events(s)] if len(take.subjects) == 1 else []
@@ -944,27 +946,9 @@ def _write_take(root: Path, take: Take, meta: dict, rng: np.random.Generator) ->
         events=events,
         subject_names=[s.subject for s in take.subjects if s.prefix],
     )
-    figure, bones = _body_points(take.subjects[0].kin, take.subjects[0].synthesis.q)
-    groups = []
-    for other in take.subjects[1:]:
-        extra, extra_bones = _body_points(other.kin, other.synthesis.q)
-        groups.append(PointGroup(extra, (40, 90, 200), extra_bones))
-    for object_id, placement in take.objects.items():
-        groups.append(PointGroup(placement.markers(OBJECTS[object_id]), (200, 60, 40)))
-    video_name = f"{take.motion_id}_cam1.mp4"
-    render_stick_figure(
-        figure, bones, RATE_HZ, folder / video_name, video_fps=VIDEO_FPS, groups=groups
-    )
-    files = [
-        {"path": c3d_name, "kind": "c3d", "visibility": "public"},
-        {
-            "path": video_name,
-            "kind": "video",
-            "visibility": "public",
-            "sync_offset_s": 0.0,
-            "camera": "cam1",
-        },
-    ]
+    files = [{"path": c3d_name, "kind": "c3d", "visibility": "public"}]
+    if video:
+        files.append(_write_video(folder, take))
     spec = {
         "subjects": [
             {"id": s.subject, "marker_set": "kit", "prefix": s.prefix} for s in take.subjects
@@ -985,6 +969,28 @@ def _write_take(root: Path, take: Take, meta: dict, rng: np.random.Generator) ->
     _write_parquet(truth / "contacts.parquet", _contact_truth(take))
     if take.objects:
         _write_parquet(truth / "object_poses.parquet", _object_truth(take))
+
+
+def _write_video(folder: Path, take: Take) -> dict:
+    """Render the take's stick-figure video into ``folder``; its entry of motion.yaml."""
+    figure, bones = _body_points(take.subjects[0].kin, take.subjects[0].synthesis.q)
+    groups = []
+    for other in take.subjects[1:]:
+        extra, extra_bones = _body_points(other.kin, other.synthesis.q)
+        groups.append(PointGroup(extra, (40, 90, 200), extra_bones))
+    for object_id, placement in take.objects.items():
+        groups.append(PointGroup(placement.markers(OBJECTS[object_id]), (200, 60, 40)))
+    video_name = f"{take.motion_id}_cam1.mp4"
+    render_stick_figure(
+        figure, bones, RATE_HZ, folder / video_name, video_fps=VIDEO_FPS, groups=groups
+    )
+    return {
+        "path": video_name,
+        "kind": "video",
+        "visibility": "public",
+        "sync_offset_s": 0.0,
+        "camera": "cam1",
+    }
 
 
 def _write_common(root: Path) -> None:
@@ -1033,8 +1039,11 @@ def write_sample(root: str | Path, only: Collection[int] | None = None) -> list[
     return ids
 
 
-def write_scale_sample(root: str | Path, n_motions: int, seconds: float = 2.0) -> list[str]:
-    """Write ``n_motions`` short walks (varied subject and speed) for scale tests."""
+def write_scale_sample(
+    root: str | Path, n_motions: int, seconds: float = 2.0, video: bool = True
+) -> list[str]:
+    """Write ``n_motions`` short walks (varied subject and speed) for scale tests, each with a
+    stick-figure video unless ``video`` is false."""
     root = Path(root)
     _write_common(root)
     rng = np.random.default_rng(SEED)
@@ -1045,6 +1054,6 @@ def write_scale_sample(root: str | Path, n_motions: int, seconds: float = 2.0) -
         take = _walk(f"walk_{i:05d}", subjects[i % len(subjects)], speed, seconds)
         label = "slow" if speed < 0.8 else "medium" if speed < 1.3 else "fast"
         meta = {"tags": ["walk", f"speed/{label}"], "comment": f"Walk at {speed:.2f} m/s."}
-        _write_take(root, take, meta, np.random.default_rng(SEED + 1000 + i))
+        _write_take(root, take, meta, np.random.default_rng(SEED + 1000 + i), video)
         ids.append(take.motion_id)
     return ids

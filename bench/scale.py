@@ -13,7 +13,9 @@ is picked up; ``python -m bench``'s pinning to one core is undone):
 - per stage, from Snakemake's benchmark files below ``RESULTS/benchmarks/`` grouped by their
   first path component (the file's stem for files directly there): jobs, Σ wall s, Σ CPU s
   (Snakemake's ``cpu_time``) and peak ``max_rss``; rules without a ``benchmark:`` directive are
-  in the total only (the "not in benchmark files" row);
+  in the total only (the "rest" row, with Snakemake itself and what sampling misses: Snakemake
+  samples a job's CPU time every second, every 30 s after its first 30 s, and keeps the last
+  sample, so the stage figures are lower bounds);
 - output size (files, bytes) of ``tables``, ``index``, ``site`` and ``motions`` below RESULTS;
 - incremental work: a dry run with everything up to date, then reruns after (a) one motion's
   tag changed to another speed of the taxonomy in its motion.yaml, (b) one motion's C3D file
@@ -254,8 +256,8 @@ def section(r: Result, cores: int) -> list[str]:
                      f"{s.cpu_s / r.motions:.2f} | {s.cpu_s / r.cold.cpu_s:.0%} | "
                      f"{s.max_rss_mb:,.0f} |")
     rest = r.cold.cpu_s - sum(s.cpu_s for s in r.stages.values())
-    lines += [f"| not in benchmark files | | | {rest:,.1f} | {rest / r.motions:.2f} | "
-              f"{rest / r.cold.cpu_s:.0%} | |", "",
+    lines += [f"| rest: Snakemake, rules without benchmark files, sampling | | | {rest:,.1f} | "
+              f"{rest / r.motions:.2f} | {rest / r.cold.cpu_s:.0%} | |", "",
               "| output | files | MB |", "|---|--:|--:|"]
     lines += [f"| {name} | {count:,} | {_mb(size)} |" for name, (count, size) in r.sizes.items()]
     lines += ["", "| incremental run | wall s | CPU s | jobs finished | benchmarked CPU s |",
@@ -292,7 +294,8 @@ def summary(results: list[Result], cores: int) -> list[str]:
     by_capture = results[-1].cpu_per_captured_s * KIT_CAPTURED_S
     by_count = project(ns, figures["cold CPU s"], KIT_MOTIONS)
     stage_cpu = {n: project(ns, figures[f"{n} CPU s"], KIT_MOTIONS) for n in stages}
-    stage_jobs = {n: project(ns, figures[f"{n} jobs"], KIT_MOTIONS) for n in stages}
+    stage_jobs = {n: 1.0 if set(figures[f"{n} jobs"]) == {1.0}  # one job at every size
+                  else project(ns, figures[f"{n} jobs"], KIT_MOTIONS) for n in stages}
     rest = max(by_count - sum(stage_cpu.values()), 0.0)  # Snakemake and unbenchmarked rules
     lines += ["", f"KIT-sized database ({KIT_MOTIONS:,} recordings, {KIT_CAPTURED_S / 3600:.2f} h "
               f"of capture; the largest size's {results[-1].cpu_per_captured_s:.2f} CPU-s per "

@@ -17,6 +17,7 @@ import types
 import typing
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -173,6 +174,13 @@ def write_manifest(path: str | Path, manifest: Manifest) -> None:
     write_atomic(path, manifest.to_json())
 
 
+@cache
+def _field_types(kind: type) -> tuple[tuple[str, Any], ...]:
+    """A dataclass's fields and their resolved types (resolving them is slow: done once)."""
+    hints = typing.get_type_hints(kind)
+    return tuple((f.name, hints[f.name]) for f in fields(kind))
+
+
 def _build(kind: Any, value: Any) -> Any:
     """``value`` (parsed JSON) as an instance of the type ``kind``."""
     origin = typing.get_origin(kind)
@@ -182,9 +190,8 @@ def _build(kind: Any, value: Any) -> Any:
         kind = next(a for a in typing.get_args(kind) if a is not type(None))
         origin = typing.get_origin(kind)
     if isinstance(kind, type) and hasattr(kind, "__dataclass_fields__"):
-        hints = typing.get_type_hints(kind)
-        return kind(**{f.name: _build(hints[f.name], value[f.name])
-                       for f in fields(kind) if f.name in value})
+        return kind(**{name: _build(hint, value[name])
+                       for name, hint in _field_types(kind) if name in value})
     if origin is tuple:
         args = typing.get_args(kind)
         if len(args) == 2 and args[1] is Ellipsis:

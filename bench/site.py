@@ -5,8 +5,10 @@ and 6 objects, 2–6 random tags from the motion description tree, a C3D and a v
 files table, one fit per subject) and a dataset description, builds the index from them
 (:func:`~motiondb.db.index.build_index`, the index rule's work, timed on its own line), then
 times :func:`build_site`: a cold build into an empty folder, a rebuild with nothing changed, and
-a rebuild after one motion's comment changed and the index was rebuilt (files rewritten are
-counted). The synthetic motions have no
+a rebuild after one motion's comment changed and the index was rebuilt, each with its ratio to
+the cold build of the same run and the files made (rendered or copied), written and kept
+without being made (the build is incremental: a file whose inputs did not change is not made
+again). The synthetic motions have no
 per-frame data, so no plots, player data or file copies are made: those cost per motion what
 they cost on the sample (see the sample's site rule benchmark, results/benchmarks/site.tsv).
 Target: a cold build under 2 minutes.
@@ -15,6 +17,7 @@ Target: a cold build under 2 minutes.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from collections.abc import Sequence
@@ -30,7 +33,7 @@ from motiondb.manifest import FileEntry, Manifest, write_manifest
 from motiondb.privacy import Gate
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
-from motiondb.web.site import build_site
+from motiondb.web.site import BuildReport, build_site
 
 TARGET_S = 120.0
 EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "joint_angles",
@@ -129,6 +132,16 @@ def _size(folder: Path) -> tuple[int, int]:
     return len(files), sum(p.stat().st_size for p in files)
 
 
+def _row(name: str, seconds: float, cpu: float, cold: float, report: BuildReport,
+         files: int, size: int, listed: bool = False) -> str:
+    """A table row of one build: times, ratio to the cold build, files made and written."""
+    made = len(report.written) + len(report.unchanged)
+    written = f"{len(report.written)}" + (f" ({', '.join(sorted(report.written))})"
+                                          if listed else "")
+    return (f"| {name} | {seconds:.1f} | {cpu:.1f} | {seconds / cold:.3f} | {made} | "
+            f"{written} | {len(report.skipped)} | {files} | {size / 1e6:.1f} |")
+
+
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     """Run the site benchmark; print and write the table."""
     parser = argparse.ArgumentParser(prog="python -m bench site",
@@ -140,24 +153,25 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         root = Path(tmp)
         write_synthetic(root, args.motions)
         site, index = root / "site", root / "index" / "motiondb.duckdb"
-        lines = ["| build | seconds | CPU seconds | files written | files | size (MB) |",
-                 "|---|--:|--:|--:|--:|--:|"]
+        lines = ["| build | seconds | CPU seconds | of cold | files made | files written | "
+                 "files kept | files | size (MB) |", "|---|--:|--:|--:|--:|--:|--:|--:|--:|"]
         began, cpu = time.perf_counter(), time.process_time()
         _index(root, index)
         lines.append(f"| index (not the site's) | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | 1 | 1 | "
+                     f"{time.process_time() - cpu:.1f} | | 1 | 1 | | 1 | "
                      f"{index.stat().st_size / 1e6:.1f} |")
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        cold = time.perf_counter() - began
+
+        def timed() -> tuple[float, float, BuildReport]:
+            began, cpu = time.perf_counter(), time.process_time()
+            report = build_site(root, site, index=index, gate=Gate([]))
+            return time.perf_counter() - began, time.process_time() - cpu, report
+
+        seconds, cpu, report = timed()
+        cold = seconds
         count, size = _size(site)
-        lines.append(f"| cold | {cold:.1f} | {time.process_time() - cpu:.1f} | "
-                     f"{len(report.written)} | {count} | {size / 1e6:.1f} |")
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        lines.append(f"| nothing changed | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | {len(report.written)} | {count} | "
-                     f"{size / 1e6:.1f} |")
+        lines.append(_row("cold", seconds, cpu, cold, report, count, size))
+        seconds, cpu, report = timed()
+        lines.append(_row("nothing changed", seconds, cpu, cold, report, count, size))
         motions = tables.TABLES["motions"].schema
         table = pq.read_table(root / "tables" / "motions.parquet").to_pylist()
         table[0]["comment"] = "changed"
@@ -165,15 +179,12 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         tables.write_table(str(root / "tables" / "motions.parquet"),
                            tables.to_arrow("motions", columns))
         _index(root, index)
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        lines.append(f"| one motion changed | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | "
-                     f"{len(report.written)} ({', '.join(sorted(report.written))}) | {count} | "
-                     f"{size / 1e6:.1f} |")
+        seconds, cpu, report = timed()
+        lines.append(_row("one motion changed", seconds, cpu, cold, report, count, size, True))
     verdict = "PASS" if cold < TARGET_S else "MISS"
     text = "\n".join([
-        f"Site build, {args.motions} synthetic motions ({pinning}; wall-clock and CPU seconds)", "",
+        f"Site build, {args.motions} synthetic motions ({pinning}; wall-clock and CPU seconds, "
+        f"machine load {os.getloadavg()[0]:.1f} when done)", "",
         *lines, "", f"Target: cold build < {TARGET_S:.0f} s: {cold:.1f} s, {verdict}", ""])
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)

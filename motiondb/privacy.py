@@ -178,6 +178,14 @@ class Gate:
         self._numbers = {v.number: v for v in self.values if v.number is not None}
         self._longest = max((*map(len, self._owners), *map(len, self._byte_owners)), default=1)
 
+    def identity(self) -> str:
+        """A digest of what the gate looks for: equal for gates that find the same things (a
+        build that kept a file checked by another gate must check it again)."""
+        values = sorted(repr((v.subject, v.field, v.needles, v.byte_needles, v.number))
+                        for v in self.values)
+        text = repr((values, sorted(self.withheld.items())))
+        return hashlib.sha256(text.encode()).hexdigest()
+
     # --- text ---------------------------------------------------------------------------
 
     def text_hits(self, text: str) -> list[PrivateValue]:

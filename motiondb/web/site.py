@@ -16,7 +16,7 @@ import logging
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
@@ -25,6 +25,7 @@ import duckdb
 import jinja2
 import numpy as np
 
+from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.index import connect, fit_errors, index_tree
 from motiondb.db.query import QueryError
 from motiondb.db.search import motion_ids
@@ -47,6 +48,15 @@ from motiondb.web.records import (
     search_index,
     tag_counts,
 )
+from motiondb.web.state import (
+    STATE_FORMAT,
+    Entry,
+    digest,
+    files_digest,
+    listing,
+    load_state,
+    save_state,
+)
 
 log = logging.getLogger(__name__)
 
@@ -63,55 +73,98 @@ class SiteWriter:
     """Writes files below ``root`` only when their bytes change; remembers what it produced.
 
     Every file passes the privacy ``gate`` first: a finding raises
-    :class:`~motiondb.privacy.PrivacyError` and the file is not written."""
+    :class:`~motiondb.privacy.PrivacyError` and the file is not written. A file written with a
+    key is recorded in ``state``; :meth:`kept` keeps a file whose key is the one ``previous``
+    (the last build's state) recorded, when it is still as that build left it."""
 
     root: Path
     gate: Gate = field(default_factory=Gate)
+    previous: Mapping[str, Entry] = field(default_factory=dict)
     written: list[str] = field(default_factory=list)
     unchanged: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
     produced: set[str] = field(default_factory=set)
+    state: dict[str, Entry] = field(default_factory=dict)
 
-    def write(self, relative: str, content: str | bytes) -> None:
-        """Write ``content`` to ``root/relative`` unless the file already holds exactly it."""
+    def __post_init__(self) -> None:
+        self.existing = listing(self.root)
+        self.gate_identity = self.gate.identity()
+
+    def kept(self, key: str, relative: str, *companions: str) -> bool:
+        """Whether ``relative`` was made from ``key`` by the last build and is as it left it,
+        and so are those of ``companions`` that build made from ``key``: then all of them are
+        kept (neither made nor written) and True is returned."""
+        made = [r for r in (relative, *companions)
+                if (e := self.previous.get(r)) is not None and e.key == key]
+        if not made or made[0] != relative or any(
+                self.existing.get(r) != (self.previous[r].size, self.previous[r].mtime_ns)
+                for r in made):
+            return False
+        for name in made:
+            self.produced.add(name)
+            self.state[name] = self.previous[name]
+            self.skipped.append(name)
+        return True
+
+    def _record(self, relative: str, key: str | None) -> None:
+        if key is not None:
+            stat = (self.root / relative).stat()
+            self.state[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
+
+    def write(self, relative: str, content: str | bytes, key: str | None = None) -> None:
+        """Write ``content`` to ``root/relative`` unless the file already holds exactly it;
+        record it as made from ``key`` (none: not recorded, made again by the next build)."""
         data = content.encode() if isinstance(content, str) else content
         require_clean(self.gate.check_bytes(f"site/{relative}", data))
         target = self.root / relative
         self.produced.add(relative)
-        if target.is_file() and target.stat().st_size == len(data) and target.read_bytes() == data:
+        if self.existing.get(relative, (-1, 0))[0] == len(data) and target.read_bytes() == data:
             self.unchanged.append(relative)
-            return
-        write_atomic(target, data)
-        self.written.append(relative)
+        else:
+            write_atomic(target, data)
+            self.written.append(relative)
+        self._record(relative, key)
 
-    def copy(self, relative: str, source: Path) -> None:
-        """Copy ``source`` to ``root/relative`` unless an identical copy is already there."""
+    def copy(self, relative: str, source: Path) -> str:
+        """Copy ``source`` to ``root/relative`` unless an identical copy is already there (kept
+        without reading either while the source's size and modification time are as when the
+        copy was made and checked); the copy's key."""
+        stat = source.stat()
+        key = digest("copy", self.gate_identity, relative, str(source), stat.st_size,
+                     stat.st_mtime_ns)
+        if self.kept(key, relative):
+            return key
         require_clean(self.gate.check_file(f"site/{relative}", source))
         target = self.root / relative
         self.produced.add(relative)
-        if target.is_file() and filecmp.cmp(source, target, shallow=False):
+        if relative in self.existing and filecmp.cmp(source, target, shallow=False):
             self.unchanged.append(relative)
-            return
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-        os.close(fd)
-        try:
-            shutil.copyfile(source, tmp)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        self.written.append(relative)
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+            os.close(fd)
+            try:
+                shutil.copyfile(source, tmp)
+                os.chmod(tmp, 0o644)
+                os.replace(tmp, target)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+            self.written.append(relative)
+        self._record(relative, key)
+        return key
 
     def prune(self) -> list[str]:
-        """Delete files below ``root`` that this build did not produce (and empty folders)."""
-        removed = []
-        for path in sorted(self.root.rglob("*"), reverse=True):
-            relative = path.relative_to(self.root).as_posix()
-            if path.is_file() and relative not in self.produced:
-                path.unlink()
-                removed.append(relative)
-            elif path.is_dir() and not any(path.iterdir()):
+        """Delete the files below ``root`` that this build did not produce (and the folders
+        that leaves empty)."""
+        removed = sorted(r for r in self.existing if r not in self.produced)
+        folders = set()
+        for relative in removed:
+            (self.root / relative).unlink(missing_ok=True)
+            folders.update(Path(relative).parents)
+        for folder in sorted(folders, key=lambda f: len(f.parts), reverse=True):
+            path = self.root / folder
+            if folder.parts and path.is_dir() and not any(path.iterdir()):
                 path.rmdir()
         return removed
 
@@ -320,12 +373,41 @@ def tag_query_examples(con: duckdb.DuckDBPyConnection) -> list[dict]:
 
 @dataclass(frozen=True)
 class BuildReport:
-    """What a build did: files written, left unchanged and removed; motions that failed."""
+    """What a build did: files written, made but left unchanged (same bytes), kept without
+    being made (their keys had not changed) and removed; motions that failed."""
 
     written: tuple[str, ...]
     unchanged: tuple[str, ...]
+    skipped: tuple[str, ...]
     removed: tuple[str, ...]
     failed: tuple[tuple[str, str], ...]
+
+
+def state_path(out: Path) -> Path:
+    """The build state of the site folder ``out``: a file beside it, so never published."""
+    return out.with_name(f"{out.name}.state.json")
+
+
+def build_identity(templates: Path, gate: Gate, **values: object) -> str:
+    """What every key starts from: MotionDB's code, the templates, the reference model (the
+    player's skeleton), the privacy gate's identity and ``values`` (what any page may show)."""
+    package = Path(__file__).resolve().parent.parent
+    code = [p for p in package.rglob("*.py") if p.relative_to(package).parts[0] != "data"]
+    return digest(STATE_FORMAT, files_digest(code, package),
+                  files_digest([p for p in templates.rglob("*") if p.is_file()], templates),
+                  files_digest([DEFAULT_MODEL], DEFAULT_MODEL.parent), gate.identity(), values)
+
+
+class _Rows(dict):
+    """Motion list rows (``<tr>`` markup) by motion id, each rendered when first used."""
+
+    def __init__(self, render: Callable[[str], str]) -> None:
+        super().__init__()
+        self.render = render
+
+    def __missing__(self, motion_id: str) -> str:
+        row = self[motion_id] = self.render(motion_id)
+        return row
 
 
 def build_site(
@@ -344,10 +426,15 @@ def build_site(
     the ``index`` built from its tables into ``out``. The index is read, never written; the
     motions' public raw files are copied from where their manifests say they are.
 
-    A motion whose page cannot be built is logged and listed in the report; the rest of the
-    site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
-    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``; a
-    finding stops the build.
+    Incremental: each file has a key, a digest of everything it is made from (the build
+    identity of :func:`build_identity`; a motion page's record, per-motion result files by
+    size and modification time, subjects and objects, copied sources; a list page's member
+    motions and its own values); a file whose key and bytes are as the last build recorded
+    (:func:`state_path`) is kept without being made, so the output is always that of a cold
+    build. A motion whose page cannot be built is logged and listed in the report (and made
+    again by the next build); the rest of the site is still built. ``player=False`` skips the
+    3D player data and ``tag_queries=False`` the tag query examples (scale benchmarks). Every
+    file made passes the privacy ``gate``; a finding stops the build.
     """
     results_root, out = Path(results_root), Path(out)
     layout = Layout(results_root)
@@ -366,28 +453,46 @@ def build_site(
     records = motion_records(catalog, tree, errors)
     counts = tag_counts(records, tree)
     env = environment(templates)
-    writer = SiteWriter(out, gate)
+    identity = build_identity(templates, gate, dataset=info, tree=[repr(n) for n in tree.nodes],
+                              player=player, page_size=PAGE_SIZE)
+    writer = SiteWriter(out, gate, load_state(state_path(out)))
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
-                    "depth": tree.depth(n.id), "count": counts[n.id],
-                    "description": n.description} for n in tree.nodes}
-    common = {"dataset": info, "nodes": nodes}
+                    "depth": tree.depth(n.id), "description": n.description} for n in tree.nodes}
+    counted = {k: {**node, "count": counts[k]} for k, node in nodes.items()}
+    common = {"dataset": info, "nodes": nodes}  # in the identity: shown by any page
+    digests = {r["motion_id"]: digest(r) for r in records}
+    by_id = {r["motion_id"]: r for r in records}
 
     macros = env.get_template("_macros.html").module
     rows = {  # each motion's list row, rendered once per page depth (pages are 0 or 1 deep)
-        depth: {r["motion_id"]: macros.motion_row(r, nodes, "../" * depth) for r in records}
+        depth: _Rows(lambda m, root="../" * depth: macros.motion_row(by_id[m], nodes, root))
         for depth in (0, 1)
     }
 
-    def page(relative: str, template: str, **context: object) -> None:
+    def page(relative: str, template: str, key: str | None, **context: object) -> None:
         depth = relative.count("/")
         html = env.get_template(template).render(root="../" * depth, page=relative,
                                                  rows=rows[depth], **common, **context)
-        writer.write(relative, html)
+        writer.write(relative, html, key)
+
+    def shared(relative: str, template: str, **context: object) -> None:
+        """A page keyed by its context (member ``motions`` by their digests; their rows are
+        functions of the record and the identity)."""
+        key = digest(identity, template, relative, {
+            name: [digests[m["motion_id"]] for m in value] if name == "motions" else value
+            for name, value in context.items()})
+        if not writer.kept(key, relative):
+            page(relative, template, key, **context)
 
     writer.copy("vendor/three.min.js", three_js)
     for path in sorted(p for p in static.rglob("*") if p.is_file()):
         writer.copy(f"static/{path.relative_to(static).as_posix()}", path)
-    writer.write("data/index.js", as_script("MOTIONDB_INDEX", search_index(records, tree, catalog)))
+    index_key = digest(identity, "data/index.js", list(digests.values()),
+                       *(catalog.table(t) for t in ("subjects", "objects", "institutions",
+                                                    "projects")))
+    if not writer.kept(index_key, "data/index.js"):
+        writer.write("data/index.js", as_script("MOTIONDB_INDEX",
+                                                search_index(records, tree, catalog)), index_key)
 
     subjects = {s["subject_id"]: s for s in catalog.table("subjects")}
     objects = {o["object_id"]: o for o in catalog.table("objects")}
@@ -400,32 +505,41 @@ def build_site(
     failed: list[tuple[str, str]] = []
     for record in records:
         motion_id = record["motion_id"]
-        motion_dir = results_root / "motions" / motion_id
+        motion_dir = layout.motion_dir(motion_id)
+        relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
         try:
+            inputs = listing(motion_dir)  # every result file the page and the player may read
             sources = {f.public_path(motion_id): Path(f.source)
                        for f in read_manifest(layout.manifest(motion_id)).files}
+            copies = []
             for file in record["files"]:
                 if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
                     source = sources[file["path"]]
                 else:
                     source = layout.local(file["path"])
                 if source.is_file():
-                    writer.copy(f"files/{file['path']}", source)
+                    copies.append(writer.copy(f"files/{file['path']}", source))
             videos = [v for v in _videos(record) if v["src"] in writer.produced]
+            # the player is given the sizes and markers of the motion's own subjects and objects
+            own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
+            own_markers = {o: object_markers[o] for o in record["objects"] if o in object_markers}
+            shown = {"subjects": [subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
+                     "objects": [objects.get(o, {"object_id": o}) for o in record["objects"]]}
+            key = digest(identity, "motion", digests[motion_id], inputs, copies, shown,
+                         own_sizes, own_markers)
+            if writer.kept(key, relative, script):
+                continue
             has_player = False
             frames = frames_published(record)
             if player and frames:
                 payload = player_payload(
-                    motion_dir, record, sizes,
-                    {k: np.array(v) for k, v in object_markers.items()},
+                    motion_dir, record, own_sizes,
+                    {k: np.array(v) for k, v in own_markers.items()},
                     [{**v, "src": f"../{v['src']}"} for v in videos])
                 if payload is not None:
-                    writer.write(f"data/motion/{motion_id}.js",
-                                 as_script("MOTIONDB_MOTION", payload))
+                    writer.write(script, as_script("MOTIONDB_MOTION", payload), key)
                     has_player = True
-            page(f"motion/{motion_id}.html", "motion.html", motion=record,
-                 subjects=[subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
-                 objects=[objects.get(o, {"object_id": o}) for o in record["objects"]],
+            page(relative, "motion.html", key, motion=record, **shown,
                  charts=motion_charts(motion_dir) if frames else [],
                  phases=support_phases(motion_dir) if frames else [],
                  videos=videos, has_player=has_player)
@@ -434,53 +548,54 @@ def build_site(
         except (MotionDBError, OSError, ValueError, KeyError) as exc:
             log.error("motion %s: page not built: %s", motion_id, exc)
             failed.append((motion_id, str(exc)))
-            page(f"motion/{motion_id}.html", "motion.html", motion=record,
+            page(relative, "motion.html", None, motion=record,
                  subjects=[], objects=[], charts=[], phases=[], videos=[], has_player=False,
                  build_error=str(exc))
 
     for relative, members, number, pages in paged("motions", records):
-        page(relative, "motions.html", motions=members, number=number, pages=pages,
-             subjects=sorted(subjects), objects=sorted(objects))
+        shared(relative, "motions.html", motions=members, number=number, pages=pages,
+               subjects=sorted(subjects), objects=sorted(objects))
     by_tag: dict[str, list[dict]] = {}
     for record in records:
         for node_id in {a for t in record["tags"] for a in (t, *tree.ancestors(t))}:
             by_tag.setdefault(node_id, []).append(record)
     for node_id, tagged in sorted(by_tag.items()):
         for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
-            page(relative, "tag.html", node=nodes[node_id], motions=members, number=number,
-                 pages=pages, ancestors=[nodes[a] for a in reversed(tree.ancestors(node_id))],
-                 children=[nodes[c] for c in tree.children(node_id)])
-    page("tree.html", "tree.html", tree_nodes=[nodes[n.id] for n in tree.nodes])
+            shared(relative, "tag.html", node=counted[node_id], motions=members, number=number,
+                   pages=pages,
+                   ancestors=[counted[a] for a in reversed(tree.ancestors(node_id))],
+                   children=[counted[c] for c in tree.children(node_id)])
+    shared("tree.html", "tree.html", tree_nodes=[counted[n.id] for n in tree.nodes])
     for subject_id, subject in sorted(subjects.items()):
         performed = [r for r in records if subject_id in r["subjects"]]
         for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
-            page(relative, "subject.html", subject=subject, motions=members, total=len(performed),
-                 number=number, pages=pages)
+            shared(relative, "subject.html", subject=subject, motions=members,
+                   total=len(performed), number=number, pages=pages)
     for object_id, obj in sorted(objects.items()):
         used = [r for r in records if object_id in r["objects"]]
         for relative, members, number, pages in paged(f"object/{object_id}", used):
-            page(relative, "object.html", obj=obj, motions=members, total=len(used),
-                 number=number, pages=pages)
-    page("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
-         counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
-    page("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
-         counts={k: sum(k in r["objects"] for r in records) for k in objects})
-    page("queries.html", "queries.html", sql=sql, tags=tags)
-    page("downloads.html", "downloads.html")
+            shared(relative, "object.html", obj=obj, motions=members, total=len(used),
+                   number=number, pages=pages)
+    shared("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
+           counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
+    shared("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
+           counts={k: sum(k in r["objects"] for r in records) for k in objects})
+    shared("queries.html", "queries.html", sql=sql, tags=tags)
+    shared("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]
-    motion_nodes = [nodes[i] for i in tree.descendants("motion")] if "motion" in tree else []
-    page("index.html", "index.html",
-         totals={
-             "motions": len(records),
-             "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
-             "subjects": len(subjects), "objects": len(objects), "files": len(public),
-             "bytes": sum(f["bytes"] or 0 for f in public),
-         },
-         stats={q: describe([s[q] for s in subjects.values()])
-                for q in ("age_years", "height_m", "mass_kg")},
-         motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
-         fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
+    motion_nodes = [counted[i] for i in tree.descendants("motion")] if "motion" in tree else []
+    shared("index.html", "index.html",
+           totals={
+               "motions": len(records),
+               "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
+               "subjects": len(subjects), "objects": len(objects), "files": len(public),
+               "bytes": sum(f["bytes"] or 0 for f in public),
+           },
+           stats={q: describe([s[q] for s in subjects.values()])
+                  for q in ("age_years", "height_m", "mass_kg")},
+           motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
+           fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
     removed = writer.prune()
-    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(removed),
-                       tuple(failed))
-
+    save_state(state_path(out), writer.state)
+    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(writer.skipped),
+                       tuple(removed), tuple(failed))

@@ -9,12 +9,13 @@ same tables give the same pages byte for byte.
 
 from __future__ import annotations
 
-import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
@@ -38,20 +39,19 @@ class Catalog:
         return self.rows.get(name, [])
 
 
-def _clean(value: object) -> object:
-    """NaN floats become None (JSON and templates treat them as missing)."""
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    return value
-
-
 def read_table(path: Path) -> list[dict]:
-    """A Parquet table as a list of row dicts; InputError naming the file when unreadable."""
+    """A Parquet table as a list of row dicts, NaN floats as None (JSON and templates treat
+    them as missing); InputError naming the file when unreadable."""
     try:
-        rows = pq.read_table(path).to_pylist()
+        table = pq.read_table(path)
     except (OSError, ValueError) as exc:
         raise InputError(path, f"cannot read Parquet table: {exc}") from None
-    return [{k: _clean(v) for k, v in row.items()} for row in rows]
+    for i, column in enumerate(table.schema):
+        if pa.types.is_floating(column.type):
+            values = table.column(i)
+            table = table.set_column(i, column, pc.if_else(
+                pc.is_nan(values), pa.scalar(None, column.type), values))
+    return table.to_pylist()
 
 
 def load_catalog(tables_dir: Path, optional: Iterable[str] = ()) -> Catalog:

@@ -51,6 +51,7 @@ from motiondb.web.records import (
 from motiondb.web.state import (
     STATE_FORMAT,
     Entry,
+    State,
     digest,
     files_digest,
     listing,
@@ -79,12 +80,12 @@ class SiteWriter:
 
     root: Path
     gate: Gate = field(default_factory=Gate)
-    previous: Mapping[str, Entry] = field(default_factory=dict)
+    previous: State = field(default_factory=State)
     written: list[str] = field(default_factory=list)
     unchanged: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     produced: set[str] = field(default_factory=set)
-    state: dict[str, Entry] = field(default_factory=dict)
+    state: State = field(default_factory=State)
 
     def __post_init__(self) -> None:
         self.existing = listing(self.root)
@@ -94,22 +95,30 @@ class SiteWriter:
         """Whether ``relative`` was made from ``key`` by the last build and is as it left it,
         and so are those of ``companions`` that build made from ``key``: then all of them are
         kept (neither made nor written) and True is returned."""
+        before = self.previous.files
         made = [r for r in (relative, *companions)
-                if (e := self.previous.get(r)) is not None and e.key == key]
+                if (e := before.get(r)) is not None and e.key == key]
         if not made or made[0] != relative or any(
-                self.existing.get(r) != (self.previous[r].size, self.previous[r].mtime_ns)
-                for r in made):
+                self.existing.get(r) != (before[r].size, before[r].mtime_ns) for r in made):
             return False
         for name in made:
             self.produced.add(name)
-            self.state[name] = self.previous[name]
+            self.state.files[name] = before[name]
             self.skipped.append(name)
         return True
+
+    def remember(self, name: str, key: str, derive: Callable[[], T]) -> T:
+        """``derive()`` (a JSON value), or the value the last build derived under ``name``
+        from inputs with the same ``key``."""
+        known = self.previous.memo.get(name)
+        value = known[1] if known is not None and known[0] == key else derive()
+        self.state.memo[name] = (key, value)
+        return value
 
     def _record(self, relative: str, key: str | None) -> None:
         if key is not None:
             stat = (self.root / relative).stat()
-            self.state[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
+            self.state.files[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
 
     def write(self, relative: str, content: str | bytes, key: str | None = None) -> None:
         """Write ``content`` to ``root/relative`` unless the file already holds exactly it;
@@ -398,6 +407,20 @@ def build_identity(templates: Path, gate: Gate, **values: object) -> str:
                   files_digest([DEFAULT_MODEL], DEFAULT_MODEL.parent), gate.identity(), values)
 
 
+def _sources(writer: SiteWriter, layout: Layout, motion_id: str,
+             manifest: tuple[int, int] | None) -> dict[str, str]:
+    """Where a motion's raw files are (public path -> local path), from its manifest; read
+    again only when the manifest's size or modification time (``manifest``) changed."""
+
+    def read() -> dict[str, str]:
+        return {f.public_path(motion_id): f.source
+                for f in read_manifest(layout.manifest(motion_id)).files}
+
+    if manifest is None:
+        return read()  # no manifest: reading it says why
+    return writer.remember(f"sources/{motion_id}", digest(manifest), read)
+
+
 class _Rows(dict):
     """Motion list rows (``<tr>`` markup) by motion id, each rendered when first used."""
 
@@ -509,12 +532,11 @@ def build_site(
         relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
         try:
             inputs = listing(motion_dir)  # every result file the page and the player may read
-            sources = {f.public_path(motion_id): Path(f.source)
-                       for f in read_manifest(layout.manifest(motion_id)).files}
+            sources = _sources(writer, layout, motion_id, inputs.get("manifest.json"))
             copies = []
             for file in record["files"]:
                 if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
-                    source = sources[file["path"]]
+                    source = Path(sources[file["path"]])
                 else:
                     source = layout.local(file["path"])
                 if source.is_file():

@@ -13,9 +13,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from motiondb.files import write_atomic
 
@@ -69,20 +70,31 @@ def listing(folder: Path) -> dict[str, tuple[int, int]]:
     return found
 
 
-def load_state(path: Path) -> dict[str, Entry]:
-    """The entries of a state file: empty when it is missing, unreadable or of another format."""
+@dataclass
+class State:
+    """A build's state: its files' entries, and values it derived from inputs, by name, with
+    the key of the inputs (so a value is derived again only when they change)."""
+
+    files: dict[str, Entry] = field(default_factory=dict)
+    memo: dict[str, tuple[str, Any]] = field(default_factory=dict)
+
+
+def load_state(path: Path) -> State:
+    """The state in a file: empty when it is missing, unreadable or of another format."""
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
         if doc.get("format") != STATE_FORMAT:
-            return {}
-        return {name: Entry(key, size, mtime) for name, (key, size, mtime)
-                in doc["files"].items()}
+            return State()
+        return State({name: Entry(key, size, mtime) for name, (key, size, mtime)
+                      in doc["files"].items()},
+                     {name: (key, value) for name, (key, value) in doc["memo"].items()})
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
-        return {}
+        return State()
 
 
-def save_state(path: Path, entries: Mapping[str, Entry]) -> None:
-    """Write a state file atomically (entries by file name)."""
-    files = {name: [e.key, e.size, e.mtime_ns] for name, e in sorted(entries.items())}
-    write_atomic(path, json.dumps({"format": STATE_FORMAT, "files": files},
-                                  separators=(",", ":")) + "\n")
+def save_state(path: Path, state: State) -> None:
+    """Write a state file atomically."""
+    files = {name: [e.key, e.size, e.mtime_ns] for name, e in sorted(state.files.items())}
+    memo = {name: list(known) for name, known in sorted(state.memo.items())}
+    write_atomic(path, json.dumps({"format": STATE_FORMAT, "files": files, "memo": memo},
+                                  separators=(",", ":"), ensure_ascii=False) + "\n")

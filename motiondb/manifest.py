@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
 from functools import cache
 from pathlib import Path
@@ -161,7 +161,7 @@ class Manifest:
         if doc.get("format") != MANIFEST_FORMAT:
             raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
                                     f"{doc.get('format')!r}: rerun ingestion")
-        return _build(cls, doc)
+        return _converter(cls)(doc)
 
 
 def read_manifest(path: str | Path) -> Manifest:
@@ -174,27 +174,28 @@ def write_manifest(path: str | Path, manifest: Manifest) -> None:
     write_atomic(path, manifest.to_json())
 
 
+def _same(value: Any) -> Any:
+    return value
+
+
 @cache
-def _field_types(kind: type) -> tuple[tuple[str, Any], ...]:
-    """A dataclass's fields and their resolved types (resolving them is slow: done once)."""
-    hints = typing.get_type_hints(kind)
-    return tuple((f.name, hints[f.name]) for f in fields(kind))
-
-
-def _build(kind: Any, value: Any) -> Any:
-    """``value`` (parsed JSON) as an instance of the type ``kind``."""
+def _converter(kind: Any) -> Callable[[Any], Any]:
+    """The function making parsed JSON an instance of the type ``kind`` (made once per type:
+    resolving type hints is slow)."""
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):
-        if value is None:
-            return None
-        kind = next(a for a in typing.get_args(kind) if a is not type(None))
-        origin = typing.get_origin(kind)
+        inner = _converter(next(a for a in typing.get_args(kind) if a is not type(None)))
+        return lambda value: None if value is None else inner(value)
     if isinstance(kind, type) and hasattr(kind, "__dataclass_fields__"):
-        return kind(**{name: _build(hint, value[name])
-                       for name, hint in _field_types(kind) if name in value})
+        hints = typing.get_type_hints(kind)
+        members = tuple((f.name, _converter(hints[f.name])) for f in fields(kind))
+        return lambda value: kind(**{name: convert(value[name]) for name, convert in members
+                                     if name in value})
     if origin is tuple:
         args = typing.get_args(kind)
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_build(args[0], v) for v in value)
-        return tuple(_build(a, v) for a, v in zip(args, value, strict=True))
-    return value
+            item = _converter(args[0])
+            return lambda value: tuple(item(v) for v in value)
+        items = tuple(_converter(a) for a in args)
+        return lambda value: tuple(c(v) for c, v in zip(items, value, strict=True))
+    return _same

@@ -12,9 +12,11 @@ import pytest
 
 from bench.site import _index, write_synthetic
 from motiondb.db import tables
+from motiondb.db.index import connect, fit_errors, index_tree
 from motiondb.privacy import Gate, private_values_of
 from motiondb.resources import SITE_DIR
-from motiondb.web.site import BuildReport, build_site, state_path
+from motiondb.web.records import load_catalog, motion_records
+from motiondb.web.site import BuildReport, build_site, environment, one_down, state_path
 
 MOTIONS = 121
 PAGE = 10
@@ -157,3 +159,14 @@ def test_the_state_is_kept_outside_the_published_folder(results: Path) -> None:
     state = state_path(results / "site")
     assert state.is_file() and state.parent == results
     assert not [p for p in (results / "site").rglob(".*")]  # nothing hidden is published
+
+
+def test_list_rows_moved_one_folder_down_equal_rows_rendered_there(synthetic: Path) -> None:
+    catalog = load_catalog(synthetic / "tables")
+    with connect(synthetic / "index" / "motiondb.duckdb") as con:
+        tree, errors = index_tree(con), fit_errors(con)
+    nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id)} for n in tree.nodes}
+    row = environment().get_template("_macros.html").module.motion_row
+    for record in motion_records(catalog, tree, errors):
+        record = {**record, "subjects": [*record["subjects"], 'x" href="y']}
+        assert one_down(row(record, nodes, "")) == row(record, nodes, "../")

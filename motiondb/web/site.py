@@ -24,6 +24,7 @@ from typing import TypeVar
 import duckdb
 import jinja2
 import numpy as np
+from markupsafe import Markup
 
 from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.index import connect, fit_errors, index_tree
@@ -421,6 +422,13 @@ def _sources(writer: SiteWriter, layout: Layout, motion_id: str,
     return writer.remember(f"sources/{motion_id}", digest(manifest), read)
 
 
+def one_down(fragment: str) -> Markup:
+    """An HTML fragment of the top folder whose links all start with the root (``href="{{ root
+    }}..."``), as it is one folder down: each link starts with ``../`` (``href="`` cannot be
+    in escaped text, whose quotes are entities)."""
+    return Markup(str(fragment).replace(' href="', ' href="../'))
+
+
 class _Rows(dict):
     """Motion list rows (``<tr>`` markup) by motion id, each rendered when first used."""
 
@@ -487,10 +495,8 @@ def build_site(
     by_id = {r["motion_id"]: r for r in records}
 
     macros = env.get_template("_macros.html").module
-    rows = {  # each motion's list row, rendered once per page depth (pages are 0 or 1 deep)
-        depth: _Rows(lambda m, root="../" * depth: macros.motion_row(by_id[m], nodes, root))
-        for depth in (0, 1)
-    }
+    top = _Rows(lambda m: macros.motion_row(by_id[m], nodes, ""))  # each rendered once
+    rows = {0: top, 1: _Rows(lambda m: one_down(top[m]))}  # pages are 0 or 1 folder deep
 
     def page(relative: str, template: str, key: str | None, **context: object) -> None:
         depth = relative.count("/")

@@ -15,6 +15,7 @@ once. A results folder holds::
     index/motiondb.duckdb            the DuckDB index
     model/                           the reference model's report and exports
     site/                            the static website
+    site.state.json                  the site build's state (what each file was made from)
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
 

@@ -13,7 +13,7 @@ params, inputs, output = snakemake.params, snakemake.input, snakemake.output  # 
 site = Path(output.index).parent  # <results>/site/index.html
 report = build_site(site.parent, site, index=Path(inputs.index),
                     gate=load_gate(params.private, inputs.privacy))
-log.info("site: %d files written, %d unchanged, %d removed", len(report.written),
-         len(report.unchanged), len(report.removed))
+log.info("site: %d files written, %d made but unchanged, %d kept (inputs unchanged), %d removed",
+         len(report.written), len(report.unchanged), len(report.skipped), len(report.removed))
 for motion_id, error in report.failed:
     log.error("FAILED motion page %s: %s", motion_id, error)

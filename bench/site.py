@@ -116,10 +116,13 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
                      "license": ["CC-BY-4.0"], "citation": ["Synthetic benchmark dataset."],
                      "doi": [None], "description": [None], "homepage": [None]})
     results = Layout(root)
-    for motion in ids:  # the files the manifests name do not exist: no raw file is copied
-        write_manifest(results.manifest(motion), Manifest(motion, "ok", files=tuple(
-            FileEntry(path.rsplit("/", 1)[1], kind, "public", str(root / "raw" / path))
-            for m, path, kind in files if m == motion)))
+    by_motion: dict[str, list[FileEntry]] = {}
+    for motion, path, kind in files:  # they do not exist: no raw file is copied
+        by_motion.setdefault(motion, []).append(
+            FileEntry(path.rsplit("/", 1)[1], kind, "public", str(root / "raw" / path)))
+    for motion in ids:
+        write_manifest(results.manifest(motion), Manifest(motion, "ok",
+                                                          files=tuple(by_motion[motion])))
 
 
 def _index(root: Path, out: Path) -> None:

@@ -116,9 +116,9 @@ class SiteWriter:
         self.state.memo[name] = (key, value)
         return value
 
-    def _record(self, relative: str, key: str | None) -> None:
+    def _record(self, relative: str, target: Path, key: str | None) -> None:
         if key is not None:
-            stat = (self.root / relative).stat()
+            stat = target.stat()
             self.state.files[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
 
     def write(self, relative: str, content: str | bytes, key: str | None = None) -> None:
@@ -133,7 +133,7 @@ class SiteWriter:
         else:
             write_atomic(target, data)
             self.written.append(relative)
-        self._record(relative, key)
+        self._record(relative, target, key)
 
     def copy(self, relative: str, source: Path) -> str:
         """Copy ``source`` to ``root/relative`` unless an identical copy is already there (kept
@@ -161,7 +161,7 @@ class SiteWriter:
                 Path(tmp).unlink(missing_ok=True)
                 raise
             self.written.append(relative)
-        self._record(relative, key)
+        self._record(relative, target, key)
         return key
 
     def prune(self) -> list[str]:
@@ -611,20 +611,27 @@ def build_site(
                    ancestors=[counted[a] for a in reversed(tree.ancestors(node_id))],
                    children=[counted[c] for c in tree.children(node_id)])
     shared("tree.html", "tree.html", tree_nodes=[counted[n.id] for n in tree.nodes])
+    by_subject: dict[str, list[dict]] = {k: [] for k in subjects}
+    by_object: dict[str, list[dict]] = {k: [] for k in objects}
+    for record in records:
+        for subject_id in set(record["subjects"]):
+            by_subject.get(subject_id, []).append(record)
+        for object_id in set(record["objects"]):
+            by_object.get(object_id, []).append(record)
     for subject_id, subject in sorted(subjects.items()):
-        performed = [r for r in records if subject_id in r["subjects"]]
+        performed = by_subject[subject_id]
         for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
             shared(relative, "subject.html", subject=subject, motions=members,
                    total=len(performed), number=number, pages=pages)
     for object_id, obj in sorted(objects.items()):
-        used = [r for r in records if object_id in r["objects"]]
+        used = by_object[object_id]
         for relative, members, number, pages in paged(f"object/{object_id}", used):
             shared(relative, "object.html", obj=obj, motions=members, total=len(used),
                    number=number, pages=pages)
     shared("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
-           counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
+           counts={k: len(v) for k, v in by_subject.items()})
     shared("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
-           counts={k: sum(k in r["objects"] for r in records) for k in objects})
+           counts={k: len(v) for k, v in by_object.items()})
     shared("queries.html", "queries.html", sql=sql, tags=tags)
     shared("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]

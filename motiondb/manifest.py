@@ -157,16 +157,27 @@ class Manifest:
     @classmethod
     def from_json(cls, text: str, where: str | Path = "manifest.json") -> Manifest:
         """A manifest from its text; InputError naming ``where`` for another format."""
-        doc = json.loads(text)
-        if doc.get("format") != MANIFEST_FORMAT:
-            raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
-                                    f"{doc.get('format')!r}: rerun ingestion")
-        return _converter(cls)(doc)
+        return _converter(cls)(_document(text, where))
+
+
+def _document(text: str, where: str | Path) -> dict:
+    """A manifest's parsed JSON; InputError naming ``where`` for another format."""
+    doc = json.loads(text)
+    if doc.get("format") != MANIFEST_FORMAT:
+        raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
+                                f"{doc.get('format')!r}: rerun ingestion")
+    return doc
 
 
 def read_manifest(path: str | Path) -> Manifest:
     """Read a manifest file."""
     return Manifest.from_json(Path(path).read_text(encoding="utf-8"), path)
+
+
+def read_manifest_files(path: str | Path) -> tuple[FileEntry, ...]:
+    """A manifest file's raw files (its ``files``) without the rest of the manifest."""
+    doc = _document(Path(path).read_text(encoding="utf-8"), path)
+    return _converter(tuple[FileEntry, ...])(doc.get("files", ()))
 
 
 def write_manifest(path: str | Path, manifest: Manifest) -> None:

@@ -24,7 +24,7 @@ from typing import Any, TypeVar
 import duckdb
 import jinja2
 import numpy as np
-from markupsafe import Markup
+from markupsafe import Markup, escape
 
 from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.index import connect, fit_errors, index_tree
@@ -34,7 +34,7 @@ from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.jsdata import as_script
 from motiondb.layout import RAW_PREFIX, Layout
-from motiondb.manifest import read_manifest
+from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
 from motiondb.web.examples import run_sql_examples
@@ -196,6 +196,24 @@ class _Environment(jinja2.Environment):
         return super().getattr(obj, attribute)
 
 
+class PageLinks:
+    """The template global ``page_links``: the links of page ``number`` of a list of ``pages``
+    pages (``stem.html``, ``stem.2.html``, ...; the current page's number bold), each link
+    followed by a space. A list's links are made once per folder depth (``root``)."""
+
+    def __init__(self) -> None:
+        self._links: dict[tuple[str, int, str], list[str]] = {}
+
+    def __call__(self, stem: str, number: int, pages: int, root: str) -> Markup:
+        """The links as seen from page ``number``."""
+        links = self._links.get((stem, pages, root))
+        if links is None:
+            names = [f"{stem}.html", *(f"{stem}.{p}.html" for p in range(2, pages + 1))]
+            links = self._links[stem, pages, root] = [
+                f'<a href="{escape(root + name)}">{p}</a> ' for p, name in enumerate(names, 1)]
+        return Markup("".join([*links[:number - 1], f"<b>{number}</b> ", *links[number:]]))
+
+
 def environment(templates: Path = SITE_DIR / "templates") -> jinja2.Environment:
     """The Jinja2 environment: autoescaping on, undefined variables are errors."""
     env = _Environment(
@@ -205,10 +223,12 @@ def environment(templates: Path = SITE_DIR / "templates") -> jinja2.Environment:
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
+        auto_reload=False,  # a build reads each template once (checking them costs stats)
     )
     env.filters["mm"] = lambda v, digits=2: "—" if v is None else f"{v * 1000:.{digits}f}"
     env.filters["num"] = lambda v, digits=2: "—" if v is None else f"{v:.{digits}f}"
     env.filters["bytes"] = human_bytes
+    env.globals["page_links"] = PageLinks()
     return env
 
 
@@ -432,7 +452,7 @@ def _sources(writer: SiteWriter, layout: Layout, motion_id: str,
 
     def read() -> dict[str, str]:
         return {f.public_path(motion_id): f.source
-                for f in read_manifest(layout.manifest(motion_id)).files}
+                for f in read_manifest_files(layout.manifest(motion_id))}
 
     if manifest is None:
         return read()  # no manifest: reading it says why

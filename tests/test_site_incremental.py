@@ -166,7 +166,11 @@ def test_list_rows_moved_one_folder_down_equal_rows_rendered_there(synthetic: Pa
     with connect(synthetic / "index" / "motiondb.duckdb") as con:
         tree, errors = index_tree(con), fit_errors(con)
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id)} for n in tree.nodes}
-    row = environment().get_template("_macros.html").module.motion_row
+    macros = environment().get_template("_macros.html").module
+    links = {root: {t: macros.tag_link(node, root) for t, node in nodes.items()}
+             for root in ("", "../")}
+    assert all(one_down(links[""][t]) == links["../"][t] for t in nodes)
     for record in motion_records(catalog, tree, errors):
         record = {**record, "subjects": [*record["subjects"], 'x" href="y']}
-        assert one_down(row(record, nodes, "")) == row(record, nodes, "../")
+        assert one_down(macros.motion_row(record, links[""], "")) == macros.motion_row(
+            record, links["../"], "../")

@@ -466,16 +466,16 @@ def one_down(fragment: str) -> Markup:
     return Markup(str(fragment).replace(' href="', ' href="../'))
 
 
-class _Rows(dict):
-    """Motion list rows (``<tr>`` markup) by motion id, each rendered when first used."""
+class _Rendered(dict):
+    """Markup by id (of a motion's list row, a tag's link), each rendered when first used."""
 
     def __init__(self, render: Callable[[str], str]) -> None:
         super().__init__()
         self.render = render
 
-    def __missing__(self, motion_id: str) -> str:
-        row = self[motion_id] = self.render(motion_id)
-        return row
+    def __missing__(self, key: str) -> str:
+        markup = self[key] = self.render(key)
+        return markup
 
 
 def build_site(
@@ -527,23 +527,26 @@ def build_site(
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
                     "depth": tree.depth(n.id), "description": n.description} for n in tree.nodes}
     counted = {k: {**node, "count": counts[k]} for k, node in nodes.items()}
-    common = {"dataset": info, "nodes": nodes}  # in the identity: shown by any page
     digests = {r["motion_id"]: digest(r) for r in records}
     by_id = {r["motion_id"]: r for r in records}
 
     macros = env.get_template("_macros.html").module
-    top = _Rows(lambda m: macros.motion_row(by_id[m], nodes, ""))  # each rendered once
-    rows = {0: top, 1: _Rows(lambda m: one_down(top[m]))}  # pages are 0 or 1 folder deep
+    # each tag's link and motion's list row rendered once (pages are 0 or 1 folder deep)
+    link = _Rendered(lambda t: macros.tag_link(nodes[t], ""))
+    links = {0: link, 1: _Rendered(lambda t: one_down(link[t]))}
+    top = _Rendered(lambda m: macros.motion_row(by_id[m], link, ""))
+    rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
 
     def page(relative: str, template: str, key: str | None, **context: object) -> None:
         depth = relative.count("/")
         html = env.get_template(template).render(root="../" * depth, page=relative,
-                                                 rows=rows[depth], **common, **context)
+                                                 dataset=info, rows=rows[depth],
+                                                 links=links[depth], **context)
         writer.write(relative, html, key)
 
     def shared(relative: str, template: str, **context: object) -> None:
-        """A page keyed by its context (member ``motions`` by their digests; their rows are
-        functions of the record and the identity)."""
+        """A page keyed by its context (member ``motions`` by their digests; their rows and
+        the tag links are functions of the records and the identity)."""
         key = digest(identity, template, relative, {
             name: [digests[m["motion_id"]] for m in value] if name == "motions" else value
             for name, value in context.items()})

@@ -4,9 +4,12 @@ index built from them (its tree, each motion's fit error, the example queries' r
 :func:`build_site` writes a self-contained folder (pages, per-motion player data as JavaScript
 files that assign globals, the search index, the vendored three.js, copies of every public file)
 that works from ``file://`` and from any static file server, and sends no request elsewhere.
-Every user-provided string is escaped by Jinja2's autoescaping. A file is rewritten only when
-its bytes change, and files no longer produced are removed, so rebuilding after one motion
-changes touches that motion's page and the indexes only.
+Every user-provided string is escaped by Jinja2's autoescaping. The build is incremental: each
+file's key is a digest of what it is made from, and a file whose key did not change since the
+last build (:mod:`motiondb.web.state`, kept beside the site folder) is neither made nor
+written; a file made again is rewritten only when its bytes change, and files no longer
+produced are removed. Rebuilding after one motion changed makes that motion's page, the list
+pages that show it and the search index only, and the result is always a cold build's.
 """
 
 from __future__ import annotations

@@ -4,16 +4,16 @@ Writes deterministic synthetic tables (``--motions`` motions, default 10,000, ov
 and 6 objects, 2–6 random tags from the motion description tree, a C3D and a video row in the
 files table, one fit per subject) and a dataset description, builds the index from them
 (:func:`~motiondb.db.index.build_index`, the index rule's work, timed on its own line), then
-times :func:`build_site`: a cold build into an empty folder, a rebuild with nothing changed, and
-a rebuild after one motion's comment changed and the index was rebuilt, each with its ratio to
-the cold build of the same run and the files made (rendered or copied), written and kept
-without being made (the build is incremental: a file whose inputs did not change is not made
-again). The synthetic motions have no
-per-frame data, so no plots, player data or file copies are made: those cost per motion what
-they cost on the sample (see the sample's site rule benchmark, results/benchmarks/site.tsv).
-Target: a cold build under 2 minutes.
+times :func:`build_site` three times: a cold build into an empty folder, a rebuild with nothing
+changed, and a rebuild after one motion's comment changed and the index was rebuilt. Each line
+gives wall-clock and CPU seconds, the ratio to the cold build of the same run, and the files
+made (rendered or copied; the build is incremental), written (bytes changed; named for the
+last line) and kept without being made. The synthetic motions have no per-frame data, so no
+plots, player data or file copies are made: those cost per motion what they cost on the
+sample (see the sample's site rule benchmark, results/benchmarks/site.tsv). The machine's
+load average is printed with the table (the benchmark is pinned to one CPU, which others
+may share). Target: a cold build of 100,000 motions under 2 minutes.
 """
-
 from __future__ import annotations
 
 import argparse

@@ -4,17 +4,20 @@ Writes deterministic synthetic tables (``--motions`` motions, default 10,000, ov
 and 6 objects, 2–6 random tags from the motion description tree, a C3D and a video row in the
 files table, one fit per subject) and a dataset description, builds the index from them
 (:func:`~motiondb.db.index.build_index`, the index rule's work, timed on its own line), then
-times :func:`build_site`: a cold build into an empty folder, a rebuild with nothing changed, and
-a rebuild after one motion's comment changed and the index was rebuilt (files rewritten are
-counted). The synthetic motions have no
-per-frame data, so no plots, player data or file copies are made: those cost per motion what
-they cost on the sample (see the sample's site rule benchmark, results/benchmarks/site.tsv).
-Target: a cold build under 2 minutes.
+times :func:`build_site` three times: a cold build into an empty folder, a rebuild with nothing
+changed, and a rebuild after one motion's comment changed and the index was rebuilt. Each line
+gives wall-clock and CPU seconds, the ratio to the cold build of the same run, and the files
+made (rendered or copied; the build is incremental), written (bytes changed; named for the
+last line) and kept without being made. The synthetic motions have no per-frame data, so no
+plots, player data or file copies are made: those cost per motion what they cost on the
+sample (see the sample's site rule benchmark, results/benchmarks/site.tsv). The machine's
+load average is printed with the table (the benchmark is pinned to one CPU, which others
+may share). Target: a cold build of 100,000 motions under 2 minutes.
 """
-
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from collections.abc import Sequence
@@ -25,17 +28,25 @@ import pyarrow.parquet as pq
 
 from motiondb.db import tables
 from motiondb.db.index import build_index
-from motiondb.layout import Layout
+from motiondb.layout import PARTITIONED, TABLES, Layout
 from motiondb.manifest import FileEntry, Manifest, write_manifest
 from motiondb.privacy import Gate
 from motiondb.resources import PROJECT_ROOT
 from motiondb.taxonomy import load_tree
-from motiondb.web.site import build_site
+from motiondb.web.site import BuildReport, build_site
 
 TARGET_S = 120.0
 EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "joint_angles",
          "fit_frames", "object_poses", "subject_calibration", "anthropometrics",
          "object_markers")
+
+
+def _path(root: Path, name: str) -> Path:
+    """Where the workflow keeps a table: its file, or one part for a partitioned table."""
+    layout = Layout(root)
+    path = layout.table_part(name, "b00") if name in PARTITIONED else layout.table(name)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
@@ -52,7 +63,7 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
     out.mkdir(parents=True)
 
     def rows(name: str, data: dict) -> None:
-        write(str(out / f"{name}.parquet"), tables.to_arrow(name, data))
+        write(str(_path(root, name)), tables.to_arrow(name, data))
 
     rows("institutions", {"institution_id": ["lab"], "name": ["Lab"], "country": ["DE"]})
     rows("projects", {"project_id": ["p"], "name": ["Project"], "institution_id": ["lab"]})
@@ -108,25 +119,38 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
                          "mean_error_m": [float(errors.mean())],
                          "worst_frame_error_m": [float(errors.mean() * 1.5)]})
     for name in EMPTY:
-        write(str(out / f"{name}.parquet"), tables.empty(name))
+        write(str(_path(root, name)), tables.empty(name))
     rows("dataset", {"name": ["Synthetic benchmark"], "version": ["1.0.0"],
                      "license": ["CC-BY-4.0"], "citation": ["Synthetic benchmark dataset."],
                      "doi": [None], "description": [None], "homepage": [None]})
     results = Layout(root)
-    for motion in ids:  # the files the manifests name do not exist: no raw file is copied
-        write_manifest(results.manifest(motion), Manifest(motion, "ok", files=tuple(
-            FileEntry(path.rsplit("/", 1)[1], kind, "public", str(root / "raw" / path))
-            for m, path, kind in files if m == motion)))
+    by_motion: dict[str, list[FileEntry]] = {}
+    for motion, path, kind in files:  # they do not exist: no raw file is copied
+        by_motion.setdefault(motion, []).append(
+            FileEntry(path.rsplit("/", 1)[1], kind, "public", str(root / "raw" / path)))
+    for motion in ids:
+        write_manifest(results.manifest(motion), Manifest(motion, "ok",
+                                                          files=tuple(by_motion[motion])))
 
 
 def _index(root: Path, out: Path) -> None:
     """The index of the tables below ``root/tables`` (what the workflow's index rule builds)."""
-    build_index({p.stem: p for p in sorted((root / "tables").glob("*.parquet"))}, load_tree(), out)
+    build_index({name: Layout(root).table(name) for name in TABLES}, load_tree(), out)
 
 
 def _size(folder: Path) -> tuple[int, int]:
     files = [p for p in folder.rglob("*") if p.is_file()]
     return len(files), sum(p.stat().st_size for p in files)
+
+
+def _row(name: str, seconds: float, cpu: float, cold: float, report: BuildReport,
+         files: int, size: int, listed: bool = False) -> str:
+    """A table row of one build: times, ratio to the cold build, files made and written."""
+    made = len(report.written) + len(report.unchanged)
+    written = f"{len(report.written)}" + (f" ({', '.join(sorted(report.written))})"
+                                          if listed else "")
+    return (f"| {name} | {seconds:.1f} | {cpu:.1f} | {seconds / cold:.3f} | {made} | "
+            f"{written} | {len(report.skipped)} | {files} | {size / 1e6:.1f} |")
 
 
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
@@ -140,24 +164,25 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         root = Path(tmp)
         write_synthetic(root, args.motions)
         site, index = root / "site", root / "index" / "motiondb.duckdb"
-        lines = ["| build | seconds | CPU seconds | files written | files | size (MB) |",
-                 "|---|--:|--:|--:|--:|--:|"]
+        lines = ["| build | seconds | CPU seconds | of cold | files made | files written | "
+                 "files kept | files | size (MB) |", "|---|--:|--:|--:|--:|--:|--:|--:|--:|"]
         began, cpu = time.perf_counter(), time.process_time()
         _index(root, index)
         lines.append(f"| index (not the site's) | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | 1 | 1 | "
+                     f"{time.process_time() - cpu:.1f} | | 1 | 1 | | 1 | "
                      f"{index.stat().st_size / 1e6:.1f} |")
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        cold = time.perf_counter() - began
+
+        def timed() -> tuple[float, float, BuildReport]:
+            began, cpu = time.perf_counter(), time.process_time()
+            report = build_site(root, site, index=index, gate=Gate([]))
+            return time.perf_counter() - began, time.process_time() - cpu, report
+
+        seconds, cpu, report = timed()
+        cold = seconds
         count, size = _size(site)
-        lines.append(f"| cold | {cold:.1f} | {time.process_time() - cpu:.1f} | "
-                     f"{len(report.written)} | {count} | {size / 1e6:.1f} |")
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        lines.append(f"| nothing changed | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | {len(report.written)} | {count} | "
-                     f"{size / 1e6:.1f} |")
+        lines.append(_row("cold", seconds, cpu, cold, report, count, size))
+        seconds, cpu, report = timed()
+        lines.append(_row("nothing changed", seconds, cpu, cold, report, count, size))
         motions = tables.TABLES["motions"].schema
         table = pq.read_table(root / "tables" / "motions.parquet").to_pylist()
         table[0]["comment"] = "changed"
@@ -165,15 +190,12 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
         tables.write_table(str(root / "tables" / "motions.parquet"),
                            tables.to_arrow("motions", columns))
         _index(root, index)
-        began, cpu = time.perf_counter(), time.process_time()
-        report = build_site(root, site, index=index, gate=Gate([]))
-        lines.append(f"| one motion changed | {time.perf_counter() - began:.1f} | "
-                     f"{time.process_time() - cpu:.1f} | "
-                     f"{len(report.written)} ({', '.join(sorted(report.written))}) | {count} | "
-                     f"{size / 1e6:.1f} |")
+        seconds, cpu, report = timed()
+        lines.append(_row("one motion changed", seconds, cpu, cold, report, count, size, True))
     verdict = "PASS" if cold < TARGET_S else "MISS"
     text = "\n".join([
-        f"Site build, {args.motions} synthetic motions ({pinning}; wall-clock and CPU seconds)", "",
+        f"Site build, {args.motions} synthetic motions ({pinning}; wall-clock and CPU seconds, "
+        f"machine load {os.getloadavg()[0]:.1f} when done)", "",
         *lines, "", f"Target: cold build < {TARGET_S:.0f} s: {cold:.1f} s, {verdict}", ""])
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -16,8 +16,9 @@ import hashlib
 import json
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -165,11 +166,16 @@ class Manifest:
     @classmethod
     def from_json(cls, text: str, where: str | Path = "manifest.json") -> Manifest:
         """A manifest from its text; InputError naming ``where`` for another format."""
-        doc = json.loads(text)
-        if doc.get("format") != MANIFEST_FORMAT:
-            raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
-                                    f"{doc.get('format')!r}: rerun ingestion")
-        return _build(cls, doc)
+        return _converter(cls)(_document(text, where))
+
+
+def _document(text: str, where: str | Path) -> dict:
+    """A manifest's parsed JSON; InputError naming ``where`` for another format."""
+    doc = json.loads(text)
+    if doc.get("format") != MANIFEST_FORMAT:
+        raise InputError(where, f"expected a manifest of format {MANIFEST_FORMAT}, found "
+                                f"{doc.get('format')!r}: rerun ingestion")
+    return doc
 
 
 DESCRIPTIVE = ("date", "institution", "project", "comment", "tags", "warnings", "raw_root")
@@ -182,26 +188,39 @@ def read_manifest(path: str | Path) -> Manifest:
     return Manifest.from_json(Path(path).read_text(encoding="utf-8"), path)
 
 
+def read_manifest_files(path: str | Path) -> tuple[FileEntry, ...]:
+    """A manifest file's raw files (its ``files``) without the rest of the manifest."""
+    doc = _document(Path(path).read_text(encoding="utf-8"), path)
+    return _converter(tuple[FileEntry, ...])(doc.get("files", ()))
+
+
 def write_manifest(path: str | Path, manifest: Manifest) -> None:
     """Write a manifest file atomically."""
     write_atomic(path, manifest.to_json())
 
 
-def _build(kind: Any, value: Any) -> Any:
-    """``value`` (parsed JSON) as an instance of the type ``kind``."""
+def _same(value: Any) -> Any:
+    return value
+
+
+@cache
+def _converter(kind: Any) -> Callable[[Any], Any]:
+    """The function making parsed JSON an instance of the type ``kind`` (made once per type:
+    resolving type hints is slow)."""
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):
-        if value is None:
-            return None
-        kind = next(a for a in typing.get_args(kind) if a is not type(None))
-        origin = typing.get_origin(kind)
+        inner = _converter(next(a for a in typing.get_args(kind) if a is not type(None)))
+        return lambda value: None if value is None else inner(value)
     if isinstance(kind, type) and hasattr(kind, "__dataclass_fields__"):
         hints = typing.get_type_hints(kind)
-        return kind(**{f.name: _build(hints[f.name], value[f.name])
-                       for f in fields(kind) if f.name in value})
+        members = tuple((f.name, _converter(hints[f.name])) for f in fields(kind))
+        return lambda value: kind(**{name: convert(value[name]) for name, convert in members
+                                     if name in value})
     if origin is tuple:
         args = typing.get_args(kind)
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_build(args[0], v) for v in value)
-        return tuple(_build(a, v) for a, v in zip(args, value, strict=True))
-    return value
+            item = _converter(args[0])
+            return lambda value: tuple(item(v) for v in value)
+        items = tuple(_converter(a) for a in args)
+        return lambda value: tuple(c(v) for c, v in zip(items, value, strict=True))
+    return _same

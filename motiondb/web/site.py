@@ -4,9 +4,12 @@ index built from them (its tree, each motion's fit error, the example queries' r
 :func:`build_site` writes a self-contained folder (pages, per-motion player data as JavaScript
 files that assign globals, the search index, the vendored three.js, copies of every public file)
 that works from ``file://`` and from any static file server, and sends no request elsewhere.
-Every user-provided string is escaped by Jinja2's autoescaping. A file is rewritten only when
-its bytes change, and files no longer produced are removed, so rebuilding after one motion
-changes touches that motion's page and the indexes only.
+Every user-provided string is escaped by Jinja2's autoescaping. The build is incremental: each
+file's key is a digest of what it is made from, and a file whose key did not change since the
+last build (:mod:`motiondb.web.state`, kept beside the site folder) is neither made nor
+written; a file made again is rewritten only when its bytes change, and files no longer
+produced are removed. Rebuilding after one motion changed makes that motion's page, the list
+pages that show it and the search index only, and the result is always a cold build's.
 """
 
 from __future__ import annotations
@@ -16,15 +19,17 @@ import logging
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import duckdb
 import jinja2
 import numpy as np
+from markupsafe import Markup, escape
 
+from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.index import connect, fit_errors, index_tree
 from motiondb.db.query import QueryError
 from motiondb.db.search import motion_ids
@@ -32,7 +37,7 @@ from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
 from motiondb.jsdata import as_script
 from motiondb.layout import RAW_PREFIX, Layout
-from motiondb.manifest import read_manifest
+from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
 from motiondb.web.examples import run_sql_examples
@@ -46,6 +51,16 @@ from motiondb.web.records import (
     read_table,
     search_index,
     tag_counts,
+)
+from motiondb.web.state import (
+    STATE_FORMAT,
+    Entry,
+    State,
+    digest,
+    files_digest,
+    listing,
+    load_state,
+    save_state,
 )
 
 log = logging.getLogger(__name__)
@@ -62,72 +77,160 @@ class SiteWriter:
     """Writes files below ``root`` only when their bytes change; remembers what it produced.
 
     Every file passes the privacy ``gate`` first: a finding raises
-    :class:`~motiondb.privacy.PrivacyError` and the file is not written."""
+    :class:`~motiondb.privacy.PrivacyError` and the file is not written. A file written with a
+    key is recorded in ``state``; :meth:`kept` keeps a file whose key is the one ``previous``
+    (the last build's state) recorded, when it is still as that build left it."""
 
     root: Path
     gate: Gate = field(default_factory=Gate)
+    previous: State = field(default_factory=State)
     written: list[str] = field(default_factory=list)
     unchanged: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
     produced: set[str] = field(default_factory=set)
+    state: State = field(default_factory=State)
 
-    def write(self, relative: str, content: str | bytes) -> None:
-        """Write ``content`` to ``root/relative`` unless the file already holds exactly it."""
+    def __post_init__(self) -> None:
+        self.existing = listing(self.root)
+        self.gate_identity = self.gate.identity()
+
+    def kept(self, key: str, relative: str, *companions: str) -> bool:
+        """Whether ``relative`` was made from ``key`` by the last build and is as it left it,
+        and so are those of ``companions`` that build made from ``key``: then all of them are
+        kept (neither made nor written) and True is returned."""
+        before = self.previous.files
+        made = [r for r in (relative, *companions)
+                if (e := before.get(r)) is not None and e.key == key]
+        if not made or made[0] != relative or any(
+                self.existing.get(r) != (before[r].size, before[r].mtime_ns) for r in made):
+            return False
+        for name in made:
+            self.produced.add(name)
+            self.state.files[name] = before[name]
+            self.skipped.append(name)
+        return True
+
+    def remember(self, name: str, key: str, derive: Callable[[], T]) -> T:
+        """``derive()`` (a JSON value), or the value the last build derived under ``name``
+        from inputs with the same ``key``."""
+        known = self.previous.memo.get(name)
+        value = known[1] if known is not None and known[0] == key else derive()
+        self.state.memo[name] = (key, value)
+        return value
+
+    def _record(self, relative: str, target: Path, key: str | None) -> None:
+        if key is not None:
+            stat = target.stat()
+            self.state.files[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
+
+    def write(self, relative: str, content: str | bytes, key: str | None = None) -> None:
+        """Write ``content`` to ``root/relative`` unless the file already holds exactly it;
+        record it as made from ``key`` (none: not recorded, made again by the next build)."""
         data = content.encode() if isinstance(content, str) else content
         require_clean(self.gate.check_bytes(f"site/{relative}", data))
         target = self.root / relative
         self.produced.add(relative)
-        if target.is_file() and target.stat().st_size == len(data) and target.read_bytes() == data:
+        if self.existing.get(relative, (-1, 0))[0] == len(data) and target.read_bytes() == data:
             self.unchanged.append(relative)
-            return
-        write_atomic(target, data)
-        self.written.append(relative)
+        else:
+            write_atomic(target, data)
+            self.written.append(relative)
+        self._record(relative, target, key)
 
-    def copy(self, relative: str, source: Path) -> None:
-        """Copy ``source`` to ``root/relative`` unless an identical copy is already there."""
+    def copy(self, relative: str, source: Path) -> str:
+        """Copy ``source`` to ``root/relative`` unless an identical copy is already there (kept
+        without reading either while the source's size and modification time are as when the
+        copy was made and checked); the copy's key."""
+        stat = source.stat()
+        key = digest("copy", self.gate_identity, relative, str(source), stat.st_size,
+                     stat.st_mtime_ns)
+        if self.kept(key, relative):
+            return key
         require_clean(self.gate.check_file(f"site/{relative}", source))
         target = self.root / relative
         self.produced.add(relative)
-        if target.is_file() and filecmp.cmp(source, target, shallow=False):
+        if relative in self.existing and filecmp.cmp(source, target, shallow=False):
             self.unchanged.append(relative)
-            return
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-        os.close(fd)
-        try:
-            shutil.copyfile(source, tmp)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        self.written.append(relative)
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+            os.close(fd)
+            try:
+                shutil.copyfile(source, tmp)
+                os.chmod(tmp, 0o644)
+                os.replace(tmp, target)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+            self.written.append(relative)
+        self._record(relative, target, key)
+        return key
 
     def prune(self) -> list[str]:
-        """Delete files below ``root`` that this build did not produce (and empty folders)."""
-        removed = []
-        for path in sorted(self.root.rglob("*"), reverse=True):
-            relative = path.relative_to(self.root).as_posix()
-            if path.is_file() and relative not in self.produced:
-                path.unlink()
-                removed.append(relative)
-            elif path.is_dir() and not any(path.iterdir()):
+        """Delete the files below ``root`` that this build did not produce (and the folders
+        that leaves empty)."""
+        removed = sorted(r for r in self.existing if r not in self.produced)
+        folders = set()
+        for relative in removed:
+            (self.root / relative).unlink(missing_ok=True)
+            folders.update(Path(relative).parents)
+        for folder in sorted(folders, key=lambda f: len(f.parts), reverse=True):
+            path = self.root / folder
+            if folder.parts and path.is_dir() and not any(path.iterdir()):
                 path.rmdir()
         return removed
 
 
+_DICT_ATTRIBUTES = frozenset(dir(dict))
+
+
+class _Environment(jinja2.Environment):
+    """Jinja2's environment, but ``d.name`` of a plain dict without such an attribute is its
+    item at once: Jinja2's result, without an AttributeError raised for every record field."""
+
+    def getattr(self, obj: Any, attribute: str) -> Any:
+        """``obj.attribute`` in a template."""
+        if type(obj) is dict and attribute not in _DICT_ATTRIBUTES:
+            try:
+                return obj[attribute]
+            except KeyError:
+                pass
+        return super().getattr(obj, attribute)
+
+
+class PageLinks:
+    """The template global ``page_links``: the links of page ``number`` of a list of ``pages``
+    pages (``stem.html``, ``stem.2.html``, ...; the current page's number bold), each link
+    followed by a space. A list's links are made once per folder depth (``root``)."""
+
+    def __init__(self) -> None:
+        self._links: dict[tuple[str, int, str], list[str]] = {}
+
+    def __call__(self, stem: str, number: int, pages: int, root: str) -> Markup:
+        """The links as seen from page ``number``."""
+        links = self._links.get((stem, pages, root))
+        if links is None:
+            names = [f"{stem}.html", *(f"{stem}.{p}.html" for p in range(2, pages + 1))]
+            links = self._links[stem, pages, root] = [
+                f'<a href="{escape(root + name)}">{p}</a> ' for p, name in enumerate(names, 1)]
+        return Markup("".join([*links[:number - 1], f"<b>{number}</b> ", *links[number:]]))
+
+
 def environment(templates: Path = SITE_DIR / "templates") -> jinja2.Environment:
     """The Jinja2 environment: autoescaping on, undefined variables are errors."""
-    env = jinja2.Environment(
+    env = _Environment(
         loader=jinja2.FileSystemLoader(str(templates)),
         autoescape=True,
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
+        auto_reload=False,  # a build reads each template once (checking them costs stats)
     )
     env.filters["mm"] = lambda v, digits=2: "—" if v is None else f"{v * 1000:.{digits}f}"
     env.filters["num"] = lambda v, digits=2: "—" if v is None else f"{v:.{digits}f}"
     env.filters["bytes"] = human_bytes
+    env.globals["page_links"] = PageLinks()
     return env
 
 
@@ -319,12 +422,62 @@ def tag_query_examples(con: duckdb.DuckDBPyConnection) -> list[dict]:
 
 @dataclass(frozen=True)
 class BuildReport:
-    """What a build did: files written, left unchanged and removed; motions that failed."""
+    """What a build did: files written, made but left unchanged (same bytes), kept without
+    being made (their keys had not changed) and removed; motions that failed."""
 
     written: tuple[str, ...]
     unchanged: tuple[str, ...]
+    skipped: tuple[str, ...]
     removed: tuple[str, ...]
     failed: tuple[tuple[str, str], ...]
+
+
+def state_path(out: Path) -> Path:
+    """The build state of the site folder ``out``: a file beside it, so never published."""
+    return out.with_name(f"{out.name}.state.json")
+
+
+def build_identity(templates: Path, gate: Gate, **values: object) -> str:
+    """What every key starts from: MotionDB's code, the templates, the reference model (the
+    player's skeleton), the privacy gate's identity and ``values`` (what any page may show)."""
+    package = Path(__file__).resolve().parent.parent
+    code = [p for p in package.rglob("*.py") if p.relative_to(package).parts[0] != "data"]
+    return digest(STATE_FORMAT, files_digest(code, package),
+                  files_digest([p for p in templates.rglob("*") if p.is_file()], templates),
+                  files_digest([DEFAULT_MODEL], DEFAULT_MODEL.parent), gate.identity(), values)
+
+
+def _sources(writer: SiteWriter, layout: Layout, motion_id: str,
+             manifest: tuple[int, int] | None) -> dict[str, str]:
+    """Where a motion's raw files are (public path -> local path), from its manifest; read
+    again only when the manifest's size or modification time (``manifest``) changed."""
+
+    def read() -> dict[str, str]:
+        return {f.public_path(motion_id): f.source
+                for f in read_manifest_files(layout.manifest(motion_id))}
+
+    if manifest is None:
+        return read()  # no manifest: reading it says why
+    return writer.remember(f"sources/{motion_id}", digest(manifest), read)
+
+
+def one_down(fragment: str) -> Markup:
+    """An HTML fragment of the top folder whose links all start with the root (``href="{{ root
+    }}..."``), as it is one folder down: each link starts with ``../`` (``href="`` cannot be
+    in escaped text, whose quotes are entities)."""
+    return Markup(str(fragment).replace(' href="', ' href="../'))
+
+
+class _Rendered(dict):
+    """Markup by id (of a motion's list row, a tag's link), each rendered when first used."""
+
+    def __init__(self, render: Callable[[str], str]) -> None:
+        super().__init__()
+        self.render = render
+
+    def __missing__(self, key: str) -> str:
+        markup = self[key] = self.render(key)
+        return markup
 
 
 def build_site(
@@ -343,10 +496,15 @@ def build_site(
     the ``index`` built from its tables into ``out``. The index is read, never written; the
     motions' public raw files are copied from where their manifests say they are.
 
-    A motion whose page cannot be built is logged and listed in the report; the rest of the
-    site is still built. ``player=False`` skips the 3D player data and ``tag_queries=False``
-    the tag query examples (scale benchmarks). Every file passes the privacy ``gate``; a
-    finding stops the build.
+    Incremental: each file has a key, a digest of everything it is made from (the build
+    identity of :func:`build_identity`; a motion page's record, per-motion result files by
+    size and modification time, subjects and objects, copied sources; a list page's member
+    motions and its own values); a file whose key and bytes are as the last build recorded
+    (:func:`state_path`) is kept without being made, so the output is always that of a cold
+    build. A motion whose page cannot be built is logged and listed in the report (and made
+    again by the next build); the rest of the site is still built. ``player=False`` skips the
+    3D player data and ``tag_queries=False`` the tag query examples (scale benchmarks). Every
+    file made passes the privacy ``gate``; a finding stops the build.
     """
     results_root, out = Path(results_root), Path(out)
     layout = Layout(results_root)
@@ -365,28 +523,47 @@ def build_site(
     records = motion_records(catalog, tree, errors)
     counts = tag_counts(records, tree)
     env = environment(templates)
-    writer = SiteWriter(out, gate)
+    identity = build_identity(templates, gate, dataset=info, tree=[repr(n) for n in tree.nodes],
+                              player=player, page_size=PAGE_SIZE)
+    writer = SiteWriter(out, gate, load_state(state_path(out)))
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
-                    "depth": tree.depth(n.id), "count": counts[n.id],
-                    "description": n.description} for n in tree.nodes}
-    common = {"dataset": info, "nodes": nodes}
+                    "depth": tree.depth(n.id), "description": n.description} for n in tree.nodes}
+    counted = {k: {**node, "count": counts[k]} for k, node in nodes.items()}
+    digests = {r["motion_id"]: digest(r) for r in records}
+    by_id = {r["motion_id"]: r for r in records}
 
     macros = env.get_template("_macros.html").module
-    rows = {  # each motion's list row, rendered once per page depth (pages are 0 or 1 deep)
-        depth: {r["motion_id"]: macros.motion_row(r, nodes, "../" * depth) for r in records}
-        for depth in (0, 1)
-    }
+    # each tag's link and motion's list row rendered once (pages are 0 or 1 folder deep)
+    link = _Rendered(lambda t: macros.tag_link(nodes[t], ""))
+    links = {0: link, 1: _Rendered(lambda t: one_down(link[t]))}
+    top = _Rendered(lambda m: macros.motion_row(by_id[m], link, ""))
+    rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
 
-    def page(relative: str, template: str, **context: object) -> None:
+    def page(relative: str, template: str, key: str | None, **context: object) -> None:
         depth = relative.count("/")
         html = env.get_template(template).render(root="../" * depth, page=relative,
-                                                 rows=rows[depth], **common, **context)
-        writer.write(relative, html)
+                                                 dataset=info, rows=rows[depth],
+                                                 links=links[depth], **context)
+        writer.write(relative, html, key)
+
+    def shared(relative: str, template: str, **context: object) -> None:
+        """A page keyed by its context (member ``motions`` by their digests; their rows and
+        the tag links are functions of the records and the identity)."""
+        key = digest(identity, template, relative, {
+            name: [digests[m["motion_id"]] for m in value] if name == "motions" else value
+            for name, value in context.items()})
+        if not writer.kept(key, relative):
+            page(relative, template, key, **context)
 
     writer.copy("vendor/three.min.js", three_js)
     for path in sorted(p for p in static.rglob("*") if p.is_file()):
         writer.copy(f"static/{path.relative_to(static).as_posix()}", path)
-    writer.write("data/index.js", as_script("MOTIONDB_INDEX", search_index(records, tree, catalog)))
+    index_key = digest(identity, "data/index.js", list(digests.values()),
+                       *(catalog.table(t) for t in ("subjects", "objects", "institutions",
+                                                    "projects")))
+    if not writer.kept(index_key, "data/index.js"):
+        writer.write("data/index.js", as_script("MOTIONDB_INDEX",
+                                                search_index(records, tree, catalog)), index_key)
 
     subjects = {s["subject_id"]: s for s in catalog.table("subjects")}
     objects = {o["object_id"]: o for o in catalog.table("objects")}
@@ -399,32 +576,40 @@ def build_site(
     failed: list[tuple[str, str]] = []
     for record in records:
         motion_id = record["motion_id"]
-        motion_dir = results_root / "motions" / motion_id
+        motion_dir = layout.motion_dir(motion_id)
+        relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
         try:
-            sources = {f.public_path(motion_id): Path(f.source)
-                       for f in read_manifest(layout.manifest(motion_id)).files}
+            inputs = listing(motion_dir)  # every result file the page and the player may read
+            sources = _sources(writer, layout, motion_id, inputs.get("manifest.json"))
+            copies = []
             for file in record["files"]:
                 if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
-                    source = sources[file["path"]]
+                    source = Path(sources[file["path"]])
                 else:
                     source = layout.local(file["path"])
                 if source.is_file():
-                    writer.copy(f"files/{file['path']}", source)
+                    copies.append(writer.copy(f"files/{file['path']}", source))
             videos = [v for v in _videos(record) if v["src"] in writer.produced]
+            # the player is given the sizes and markers of the motion's own subjects and objects
+            own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
+            own_markers = {o: object_markers[o] for o in record["objects"] if o in object_markers}
+            shown = {"subjects": [subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
+                     "objects": [objects.get(o, {"object_id": o}) for o in record["objects"]]}
+            key = digest(identity, "motion", digests[motion_id], inputs, copies, shown,
+                         own_sizes, own_markers)
+            if writer.kept(key, relative, script):
+                continue
             has_player = False
             frames = frames_published(record)
             if player and frames:
                 payload = player_payload(
-                    motion_dir, record, sizes,
-                    {k: np.array(v) for k, v in object_markers.items()},
+                    motion_dir, record, own_sizes,
+                    {k: np.array(v) for k, v in own_markers.items()},
                     [{**v, "src": f"../{v['src']}"} for v in videos])
                 if payload is not None:
-                    writer.write(f"data/motion/{motion_id}.js",
-                                 as_script("MOTIONDB_MOTION", payload))
+                    writer.write(script, as_script("MOTIONDB_MOTION", payload), key)
                     has_player = True
-            page(f"motion/{motion_id}.html", "motion.html", motion=record,
-                 subjects=[subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
-                 objects=[objects.get(o, {"object_id": o}) for o in record["objects"]],
+            page(relative, "motion.html", key, motion=record, **shown,
                  charts=motion_charts(motion_dir) if frames else [],
                  phases=support_phases(motion_dir) if frames else [],
                  videos=videos, has_player=has_player)
@@ -433,53 +618,61 @@ def build_site(
         except (MotionDBError, OSError, ValueError, KeyError) as exc:
             log.error("motion %s: page not built: %s", motion_id, exc)
             failed.append((motion_id, str(exc)))
-            page(f"motion/{motion_id}.html", "motion.html", motion=record,
+            page(relative, "motion.html", None, motion=record,
                  subjects=[], objects=[], charts=[], phases=[], videos=[], has_player=False,
                  build_error=str(exc))
 
     for relative, members, number, pages in paged("motions", records):
-        page(relative, "motions.html", motions=members, number=number, pages=pages,
-             subjects=sorted(subjects), objects=sorted(objects))
+        shared(relative, "motions.html", motions=members, number=number, pages=pages,
+               subjects=sorted(subjects), objects=sorted(objects))
     by_tag: dict[str, list[dict]] = {}
     for record in records:
         for node_id in {a for t in record["tags"] for a in (t, *tree.ancestors(t))}:
             by_tag.setdefault(node_id, []).append(record)
     for node_id, tagged in sorted(by_tag.items()):
         for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
-            page(relative, "tag.html", node=nodes[node_id], motions=members, number=number,
-                 pages=pages, ancestors=[nodes[a] for a in reversed(tree.ancestors(node_id))],
-                 children=[nodes[c] for c in tree.children(node_id)])
-    page("tree.html", "tree.html", tree_nodes=[nodes[n.id] for n in tree.nodes])
+            shared(relative, "tag.html", node=counted[node_id], motions=members, number=number,
+                   pages=pages,
+                   ancestors=[counted[a] for a in reversed(tree.ancestors(node_id))],
+                   children=[counted[c] for c in tree.children(node_id)])
+    shared("tree.html", "tree.html", tree_nodes=[counted[n.id] for n in tree.nodes])
+    by_subject: dict[str, list[dict]] = {k: [] for k in subjects}
+    by_object: dict[str, list[dict]] = {k: [] for k in objects}
+    for record in records:
+        for subject_id in set(record["subjects"]):
+            by_subject.get(subject_id, []).append(record)
+        for object_id in set(record["objects"]):
+            by_object.get(object_id, []).append(record)
     for subject_id, subject in sorted(subjects.items()):
-        performed = [r for r in records if subject_id in r["subjects"]]
+        performed = by_subject[subject_id]
         for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
-            page(relative, "subject.html", subject=subject, motions=members, total=len(performed),
-                 number=number, pages=pages)
+            shared(relative, "subject.html", subject=subject, motions=members,
+                   total=len(performed), number=number, pages=pages)
     for object_id, obj in sorted(objects.items()):
-        used = [r for r in records if object_id in r["objects"]]
+        used = by_object[object_id]
         for relative, members, number, pages in paged(f"object/{object_id}", used):
-            page(relative, "object.html", obj=obj, motions=members, total=len(used),
-                 number=number, pages=pages)
-    page("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
-         counts={k: sum(k in r["subjects"] for r in records) for k in subjects})
-    page("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
-         counts={k: sum(k in r["objects"] for r in records) for k in objects})
-    page("queries.html", "queries.html", sql=sql, tags=tags)
-    page("downloads.html", "downloads.html")
+            shared(relative, "object.html", obj=obj, motions=members, total=len(used),
+                   number=number, pages=pages)
+    shared("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
+           counts={k: len(v) for k, v in by_subject.items()})
+    shared("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
+           counts={k: len(v) for k, v in by_object.items()})
+    shared("queries.html", "queries.html", sql=sql, tags=tags)
+    shared("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]
-    motion_nodes = [nodes[i] for i in tree.descendants("motion")] if "motion" in tree else []
-    page("index.html", "index.html",
-         totals={
-             "motions": len(records),
-             "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
-             "subjects": len(subjects), "objects": len(objects), "files": len(public),
-             "bytes": sum(f["bytes"] or 0 for f in public),
-         },
-         stats={q: describe([s[q] for s in subjects.values()])
-                for q in ("age_years", "height_m", "mass_kg")},
-         motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
-         fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
+    motion_nodes = [counted[i] for i in tree.descendants("motion")] if "motion" in tree else []
+    shared("index.html", "index.html",
+           totals={
+               "motions": len(records),
+               "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
+               "subjects": len(subjects), "objects": len(objects), "files": len(public),
+               "bytes": sum(f["bytes"] or 0 for f in public),
+           },
+           stats={q: describe([s[q] for s in subjects.values()])
+                  for q in ("age_years", "height_m", "mass_kg")},
+           motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
+           fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
     removed = writer.prune()
-    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(removed),
-                       tuple(failed))
-
+    save_state(state_path(out), writer.state)
+    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(writer.skipped),
+                       tuple(removed), tuple(failed))

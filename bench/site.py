@@ -135,7 +135,8 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
 
 def _index(root: Path, out: Path) -> None:
     """The index of the tables below ``root/tables`` (what the workflow's index rule builds)."""
-    build_index({name: Layout(root).table(name) for name in TABLES}, load_tree(), out)
+    written = {name: Layout(root).table(name) for name in TABLES}
+    build_index({n: path for n, path in written.items() if path.exists()}, load_tree(), out)
 
 
 def _size(folder: Path) -> tuple[int, int]:

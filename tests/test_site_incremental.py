@@ -13,6 +13,7 @@ import pytest
 from bench.site import _index, write_synthetic
 from motiondb.db import tables
 from motiondb.db.index import connect, fit_errors, index_tree
+from motiondb.layout import Layout
 from motiondb.privacy import Gate, private_values_of
 from motiondb.resources import SITE_DIR
 from motiondb.web.records import load_catalog, motion_records
@@ -64,9 +65,10 @@ def _as_cold(root: Path, tmp_path: Path, **options: object) -> None:
 
 def _edit(root: Path, name: str, change) -> None:
     """Rewrite a table with ``change`` applied to its rows (a list of dicts), then the index."""
-    rows = change(pq.read_table(root / "tables" / f"{name}.parquet").to_pylist())
+    (path,) = Layout(root).table_files(name)  # the file, or the synthetic data's one part
+    rows = change(pq.read_table(path).to_pylist())
     schema = tables.TABLES[name].schema
-    tables.write_table(str(root / "tables" / f"{name}.parquet"),
+    tables.write_table(str(path),
                        tables.to_arrow(name, {f.name: [r[f.name] for r in rows] for f in schema}))
     _index(root, root / "index" / "motiondb.duckdb")
 

@@ -17,6 +17,7 @@ import argparse
 import os
 import re
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -63,13 +64,26 @@ def timed(command: Sequence[str], cwd: Path = PROJECT_ROOT) -> Timed:
     return Timed(wall, cpu, done.returncode, done.stdout)
 
 
-def write_walks(out: Path, walks: int, seconds: float, video: bool = False) -> Timed:
-    """Write a raw dataset of ``walks`` synthetic walks to ``out`` (``motiondb sample``)."""
+DISTINCT = 50
+"""Walks generated for a dataset; larger datasets replicate them (the generator solves each
+walk's legs, about 1-2 s of CPU per 8-s walk)."""
+
+
+def write_walks(out: Path, walks: int, seconds: float, video: bool = False,
+                distinct: int = DISTINCT) -> Timed:
+    """Write a raw dataset of ``walks`` synthetic walks to ``out`` (``motiondb sample``): at
+    most ``distinct`` generated ones, the others copies of their folders under new ids
+    (``walk_<n>``, the sample's own numbering; each copy is ingested and fitted as its own
+    motion)."""
     command = [sys.executable, "-m", "motiondb", "sample", "--out", str(out), "--walks",
-               str(walks), "--seconds", str(seconds)]
+               str(min(walks, distinct)), "--seconds", str(seconds)]
     result = timed(command + ([] if video else ["--no-video"]))
     if result.returncode:
         raise RuntimeError(f"motiondb sample failed:\n{result.output[-2000:]}")
+    motions = out / "motions"
+    generated = sorted(p for p in motions.iterdir() if p.is_dir())
+    for number in range(len(generated), walks):
+        shutil.copytree(generated[number % len(generated)], motions / f"walk_{number:05d}")
     return result
 
 

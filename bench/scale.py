@@ -148,7 +148,8 @@ def _retag(raw: Path, motion: str) -> str:
 
 def _replace_c3d(raw: Path, motion: str) -> str:
     """Copy over ``motion``'s C3D file that of another motion of the same subject (else of
-    any other motion); describe the change."""
+    any other motion) whose bytes differ (replicated walks share theirs); describe the
+    change."""
     def spec(m: str) -> dict:
         return yaml.safe_load((raw / "motions" / m / "motion.yaml").read_text())
 
@@ -158,6 +159,8 @@ def _replace_c3d(raw: Path, motion: str) -> str:
 
     others = sorted(p.name for p in (raw / "motions").iterdir() if p.name != motion)
     subjects = spec(motion)["subjects"]
+    own = c3d(motion).read_bytes()
+    others = [m for m in others if c3d(m).read_bytes() != own]
     source = next((m for m in others if spec(m)["subjects"] == subjects), others[0])
     shutil.copyfile(c3d(source), c3d(motion))
     return f"{motion}: C3D file replaced by {source}'s"

@@ -132,7 +132,10 @@ def test_planned_inputs_of_a_fifo_motion_file_never_block(root: Path) -> None:
     (root / GRASP).unlink()
     os.mkfifo(root / GRASP)
 
-    assert planned_inputs(root, "grasp_cup") == ((), (), ())
+    planned = planned_inputs(root, "grasp_cup")
+    assert planned[:3] == ((), (), ())
+    assert planned.problem.endswith("motion.yaml: expected a regular file, found a FIFO "
+                                    "(named pipe)")
 
 
 def test_definition_files_are_those_the_loader_reads(root: Path) -> None:

@@ -19,6 +19,7 @@ once. A results folder holds::
     model/                           the reference model's report and exports
     site/                            the static website
     site.state.json                  the site build's state (what each file was made from)
+    reports/privacy.state.json       the table files the gate found clean, and under what
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
 
@@ -201,6 +202,11 @@ class Layout:
     def site(self) -> Path:
         """The static website's folder."""
         return self.root / "site"
+
+    @property
+    def privacy_state(self) -> Path:
+        """The table files the privacy rule found clean (local: names local paths)."""
+        return self.report("privacy.state.json")
 
     @property
     def release(self) -> Path:

@@ -39,6 +39,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
+from motiondb.files import write_atomic
 from motiondb.raw.documents import read_yaml
 
 MIN_TEXT_LENGTH = 3
@@ -402,12 +403,45 @@ def table_files(folder: str | Path, paths: Sequence[str | Path]) -> dict[str, li
     return found
 
 
+def _source_findings(gate: Gate, name: str, label: str, path: Path,
+                     motions: Mapping[str, pa.Table], where: str) -> list[Finding]:
+    """Findings of one table file against the visibility of its sources, and copies of
+    withheld files it lists (``motions``: the motions table's visibility, when known)."""
+    columns = pq.read_schema(path).names
+    wanted = [c for c in ("motion_id", "path", "video", "kind", "visibility",
+                          "data_visibility", "sha256") if c in columns]
+    table = pq.read_table(path, columns=wanted)
+    findings = visibility_findings({name: table, **motions}, where, {name: label})
+    if name in ("files", "videos") and "sha256" in table.column_names:
+        for row in table.to_pylist():
+            if row.get("kind") == "video":
+                continue  # listed, not shipped: only the anonymised version is (videos)
+            withheld = gate.withheld.get(row["sha256"] or "")
+            if withheld:
+                listed = row.get("path") or row.get("video")
+                findings.append(Finding(f"{where}/{label}.parquet: {listed}", None,
+                                        f"publishes a copy of {withheld}"))
+    return findings
+
+
+def _file_key(path: Path, context: str) -> str:
+    """What a table file's check depends on: the file (path, size, modification time) and the
+    ``context`` (the gate and the motions' visibility)."""
+    info = path.stat()
+    return f"{path.resolve()}|{info.st_size}|{info.st_mtime_ns}|{context}"
+
+
 def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
-                 where: str = "tables") -> list[Finding]:
+                 where: str = "tables", state: Path | None = None) -> list[Finding]:
     """Every finding in the dataset's tables (``name -> its Parquet files``, one or the parts
     of a partitioned table; see :func:`table_files`): private values in any cell, rows that
     the visibility of their sources withholds, listed files whose bytes are withheld. Memory:
-    a row group at a time, and the motions' visibility."""
+    a row group at a time, and the motions' visibility.
+
+    With a ``state`` file, files found clean by an earlier check under the same gate and the
+    same visibility of every motion, unchanged since (path, size, modification time), are not
+    read again, and the state is rewritten with the files found clean now: a rerun after one
+    motion changed reads that motion's parts and the tables made from metadata only."""
     findings = []
     paths = {name: [files] if isinstance(files, (str, Path)) else files
              for name, files in paths.items()}
@@ -416,27 +450,31 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
         motions = {"motions": pa.concat_tables(
             pq.read_table(p, columns=["motion_id", "data_visibility"])
             for p in paths["motions"])}
+    context = hashlib.sha256(repr((gate.identity(), sorted(
+        motions["motions"].to_pylist(), key=repr) if motions else None)).encode()).hexdigest()
+    clean_before: set[str] = set()
+    if state is not None and state.is_file():
+        try:
+            clean_before = set(json.loads(state.read_text(encoding="utf-8"))["clean"])
+        except (ValueError, KeyError, TypeError):
+            clean_before = set()  # an unreadable state: every file is checked
+    clean_now = []
     for name, files in sorted(paths.items()):
         for path in files:
             path = Path(path)
+            key = _file_key(path, context)
+            if key in clean_before:
+                clean_now.append(key)
+                continue
+            before = len(findings)
             label = name if len(files) == 1 and path.stem == name else f"{name}/{path.stem}"
             findings += gate.check_file(f"{where}/{label}.parquet", path)
-            if name not in (*MOTION_METADATA, *FRAME_DATA):
-                continue
-            columns = pq.read_schema(path).names
-            wanted = [c for c in ("motion_id", "path", "video", "kind", "visibility",
-                                  "data_visibility", "sha256") if c in columns]
-            table = pq.read_table(path, columns=wanted)
-            findings += visibility_findings({name: table, **motions}, where, {name: label})
-            if name in ("files", "videos") and "sha256" in table.column_names:
-                for row in table.to_pylist():
-                    if row.get("kind") == "video":
-                        continue  # listed, not shipped: only the anonymised version is
-                    withheld = gate.withheld.get(row["sha256"] or "")
-                    if withheld:
-                        key = row.get("path") or row.get("video")
-                        findings.append(Finding(f"{where}/{label}.parquet: {key}", None,
-                                                f"publishes a copy of {withheld}"))
+            if name in (*MOTION_METADATA, *FRAME_DATA):
+                findings += _source_findings(gate, name, label, path, motions, where)
+            if len(findings) == before:
+                clean_now.append(key)
+    if state is not None:
+        write_atomic(state, json.dumps({"format": 1, "clean": sorted(clean_now)}, indent=0))
     return findings
 
 

@@ -18,7 +18,8 @@ for stage in ("ingest", "video"):  # the stages whose outputs withhold files
         status = layout.status(motion_id, stage)
         withheld |= privacy.withheld_of(json.loads(status.read_text(encoding="utf-8")))
 gate = privacy.Gate(privacy.private_values(params.private), withheld)
-findings = privacy.check_tables(gate, privacy.table_files(layout.root / "tables", inputs.tables))
+findings = privacy.check_tables(gate, privacy.table_files(layout.root / "tables", inputs.tables),
+                                state=layout.privacy_state)  # unchanged clean files not reread
 for finding in findings:
     log.error("%s", finding)
 if findings:  # the index, the site and the release are not built

@@ -116,6 +116,50 @@ def test_withheld_bytes_are_found_whatever_the_name(tmp_path: Path) -> None:
     assert gate.check_bytes("other.bin", raw_video + b"x") == []
 
 
+def test_unchanged_clean_files_are_not_read_again(gate: Gate, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a state file, a rerun reads only the table files that changed, and a changed
+    file, gate or visibility is checked again."""
+    folder = tmp_path / "tables"
+    (folder / "markers").mkdir(parents=True)
+    motions = pa.table({"motion_id": ["m1", "m2"], "data_visibility": ["public", "public"]})
+    pq.write_table(motions, folder / "motions.parquet")
+    for part, motion in (("b0", "m1"), ("b1", "m2")):
+        pq.write_table(pa.table({"motion_id": [motion], "note": ["clean"]}),
+                       folder / "markers" / f"{part}.parquet")
+    paths = privacy.table_files(folder, sorted(folder.rglob("*.parquet")))
+    read: list[str] = []
+    check_file = Gate.check_file
+
+    def counted(self: Gate, where: str, path: Path) -> list:
+        read.append(where)
+        return check_file(self, where, path)
+
+    monkeypatch.setattr(Gate, "check_file", counted)
+    state = tmp_path / "privacy.state.json"
+    assert privacy.check_tables(gate, paths, state=state) == [] and len(read) == 3
+    read.clear()
+    assert privacy.check_tables(gate, paths, state=state) == [] and read == []
+    pq.write_table(pa.table({"motion_id": ["m2"], "note": ["walk of Łukasz Öztürk-Élan"]}),
+                   folder / "markers" / "b1.parquet")
+    (finding,) = privacy.check_tables(gate, paths, state=state)
+    assert read == ["tables/markers/b1.parquet"] and "private.name" in str(finding)
+    read.clear()
+    assert len(privacy.check_tables(gate, paths, state=state)) == 1  # findings never kept
+    assert read == ["tables/markers/b1.parquet"]
+    pq.write_table(pa.table({"motion_id": ["m2"], "note": ["clean"]}),
+                   folder / "markers" / "b1.parquet")
+    pq.write_table(motions.set_column(1, "data_visibility", [["public", "internal"]]),
+                   folder / "motions.parquet")
+    read.clear()
+    (hidden,) = privacy.check_tables(gate, paths, state=state)  # visibility changed: all again
+    assert len(read) == 3 and "m2" in str(hidden)
+    read.clear()
+    other = Gate(private_values_of("s08", {"name": "Jürgen Weiß"}))
+    privacy.check_tables(other, paths, state=state)
+    assert len(read) == 3  # another gate checks everything
+
+
 def test_visibility_of_sources_is_enforced() -> None:
     motions = pa.table({"motion_id": ["m1", "m2"], "data_visibility": ["public", "internal"]})
     markers = pa.table({"motion_id": ["m1", "m2", "m2"]})

@@ -15,6 +15,7 @@ import yaml
 
 from motiondb.formats.c3d import read_c3d
 from motiondb.formats.c3d_writer import write_c3d
+from motiondb.layout import Layout
 from motiondb.resources import PROJECT_ROOT
 from motiondb.sample.writer import SUBJECTS, write_scale_sample
 
@@ -96,9 +97,13 @@ def wait_for(condition: Callable[[], bool], seconds: float = 300.0) -> None:
 
 def published(results: Path) -> dict[str, bytes]:
     """The bytes of every published output of a results folder (the index aside: its bytes
-    differ between builds, compare :func:`motiondb.db.index.contents`), by relative path."""
-    files = [*(results / "tables").glob("*.parquet"), *(results / "site").rglob("*"),
+    differ between builds, compare :func:`motiondb.db.index.contents`), by relative path: the
+    tables and their parts, the site, the MMM files and the reports (the privacy gate's local
+    state aside: it names local paths, like the manifests)."""
+    local = Layout(results).privacy_state
+    files = [*(results / "tables").rglob("*.parquet"), *(results / "site").rglob("*"),
              *(results / "motions").glob("*/motion.xml"), *(results / "reports").glob("*")]
-    return {p.relative_to(results).as_posix(): p.read_bytes() for p in files if p.is_file()}
+    return {p.relative_to(results).as_posix(): p.read_bytes() for p in files
+            if p.is_file() and p != local}
 
 

@@ -13,6 +13,8 @@ rule index:
         private=raw("subjects"),
     log:
         LAYOUT.log("index.log"),
+    benchmark:
+        LAYOUT.benchmark("index.tsv")
     conda:
         "../environment.yml"
     script:

@@ -13,6 +13,8 @@ rule model_exports:
         options=OPTIONS.model,
     log:
         LAYOUT.log("model_exports.log"),
+    benchmark:
+        LAYOUT.benchmark("model_exports.tsv")
     conda:
         "../environment.yml"
     script:

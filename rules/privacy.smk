@@ -17,6 +17,8 @@ rule privacy:
         private=raw("subjects"),
     log:
         LAYOUT.log("privacy.log"),
+    benchmark:
+        LAYOUT.benchmark("privacy.tsv")
     conda:
         "../environment.yml"
     script:

@@ -42,9 +42,10 @@ limits:
 # Jobs (motiondb/jobs/batches.py): the motions are split into this many batches by a hash of
 # their id, and each per-motion stage runs as one job per batch (one process start-up for all its
 # motions; a motion whose inputs did not change is reused). More batches: more parallel jobs and
-# smaller reruns after an edit; fewer: less start-up. About 2-4 times the cores you run on.
+# smaller reruns after an edit; fewer: less start-up. About 2-4 times the cores you run on
+# (the figures in the README's Scale section were measured with 32; on a cluster use more).
 jobs:
-  batches: 32
+  batches: 8
 # Release archives (`snakemake release`, rules/release.smk; layout in motiondb/release/archive.py):
 # part_max_mb caps the size of each data archive (MB = 10^6 bytes); date is the release date
 # YYYY-MM-DD (empty: the day of SOURCE_DATE_EPOCH, else of the build, UTC). Version, name and

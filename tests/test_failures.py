@@ -31,6 +31,7 @@ from lab import (
 from motiondb.db import index
 from motiondb.jobs.batches import batch_of
 from motiondb.layout import TABLES, Layout
+from motiondb.options import defaults
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release.archive import build_release
 from motiondb.sample.writer import SUBJECTS
@@ -78,7 +79,8 @@ def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
     for motion, stage in FAILED.items():
         assert f"{motion} [{stage}]: " in summary
     # job blocks are shown: a job that fails names its batch, whose log names the motions
-    assert f"wildcards: batch={batch_of('walk_00002', 32)}" in run.stdout + run.stderr
+    batch = batch_of("walk_00002", defaults().batches)
+    assert f"wildcards: batch={batch}" in run.stdout + run.stderr
 
 
 def test_errors_name_the_file_and_no_local_path(lab) -> None:

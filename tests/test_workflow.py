@@ -18,6 +18,7 @@ from motiondb.files import sha256
 from motiondb.formats.mmm import read_mmm
 from motiondb.jobs.batches import batch_of
 from motiondb.layout import Layout
+from motiondb.options import defaults
 from motiondb.sample.writer import SUBJECTS
 from motiondb.taxonomy import DEFAULT_TREE_PATH
 
@@ -105,7 +106,8 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
     spec["comment"] = "Edited comment."
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     jobs = _planned_jobs(copy)
-    assert {wildcards for _, wildcards in jobs} == {"", f"batch={batch_of('walk_fast', 32)}"}
+    batch = batch_of("walk_fast", defaults().batches)
+    assert {wildcards for _, wildcards in jobs} == {"", f"batch={batch}"}
     assert sorted(rule for rule, _ in jobs) == [
         "all", "analysis", "index", "ingest", "privacy", "reconstruct", "site", "table_parts",
         "tables", "video",

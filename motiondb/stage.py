@@ -29,7 +29,7 @@ from motiondb.errors import MotionDBError
 from motiondb.files import write_atomic
 
 STATUS_FORMAT = 1
-_NOT_THE_MOTIONS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
+DISK_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)  # full or read-only results disk
 T = TypeVar("T")
 
 
@@ -128,7 +128,7 @@ def guarded(
         with time_limit(timeout_s):
             result = work()
     except Exception as exc:  # any failure is this motion's, never the run's ...
-        if isinstance(exc, OSError) and exc.errno in _NOT_THE_MOTIONS:
+        if isinstance(exc, OSError) and exc.errno in DISK_ERRNOS:
             raise  # ... but a full or read-only disk's: the job fails and says so
         log.error("motion %s: %s failed", motion_id, stage, exc_info=True)
         return None, StageStatus(motion_id, stage, "failed", public_message(describe(exc), roots))

@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 
 from motiondb.analysis.analyse import ANALYSIS_TABLES, analyse
 from motiondb.db import tables
-from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, run_batch
+from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, public_roots, run_batch
 from motiondb.layout import Layout
 from motiondb.manifest import read_manifest
 from motiondb.stage import StageStatus, guarded, read_status, write_status
@@ -43,8 +43,7 @@ class AnalysisJob:
         layout = self.layout
         manifest = read_manifest(layout.manifest(motion_id))
         reconstructed = read_status(layout.status(motion_id, "reconstruct"))
-        roots = (*(((manifest.raw_root, "raw"),) if manifest.raw_root else ()),
-                 (layout.root, "derived"))
+        roots = public_roots(layout, manifest.raw_root)
 
         def work():
             return analyse(manifest, {name: pq.read_table(layout.motion_table(motion_id, name))

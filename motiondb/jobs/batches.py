@@ -30,7 +30,8 @@ from typing import Any
 
 from motiondb import __version__
 from motiondb.files import sha256, write_atomic
-from motiondb.layout import Layout
+from motiondb.layout import DERIVED_PREFIX, RAW_PREFIX, Layout
+from motiondb.stage import DISK_ERRNOS
 
 RECORD_FORMAT = 1
 
@@ -119,6 +120,11 @@ def write_record(path: str | Path, stage: str, batch: str, runs: Sequence[Motion
     write_atomic(path, json.dumps(doc, indent=1, sort_keys=True) + "\n")
 
 
+def public_roots(layout: Layout, raw_root: str | None) -> tuple[tuple[str | Path, str], ...]:
+    """The local folders a motion's public messages name ``raw/`` and ``derived/``."""
+    return (*(((raw_root, RAW_PREFIX),) if raw_root else ()), (layout.root, DERIVED_PREFIX))
+
+
 def digest_files(paths: Iterable[str | Path]) -> str:
     """SHA-256 over the contents of files (the project files a job reads), in the order given."""
     return fingerprint("files", [sha256(Path(p)) for p in paths])
@@ -163,15 +169,25 @@ def run_batch(
     outcome = BatchOutcome([], [])
     for motion_id in motion_ids:
         key = layout.motion_key(motion_id, stage)
-        wanted = fingerprint_of(motion_id)
+        try:
+            wanted = fingerprint_of(motion_id)
+        except Exception:  # unreadable inputs: the motion runs, and its run says why
+            log.warning("motion %s: %s inputs unreadable", motion_id, stage, exc_info=True)
+            wanted = ""
         previous = read_run(key)
-        if (previous is not None and previous.fingerprint == wanted
+        if (wanted and previous is not None and previous.fingerprint == wanted
                 and _still_there(layout, motion_id, previous)):
             outcome.runs.append(previous)
             continue
         if key.exists():
             os.unlink(key)  # outputs are about to change: no stale key may vouch for them
-        status = run_motion(motion_id)
+        try:
+            status = run_motion(motion_id)
+        except Exception as exc:  # a motion's failure, never the batch's ...
+            if isinstance(exc, OSError) and exc.errno in DISK_ERRNOS:
+                raise  # ... but a full or read-only disk's
+            log.error("motion %s: %s failed", motion_id, stage, exc_info=True)
+            status = "failed"  # no status file: the tables read it as unreadable results
         run = MotionRun(motion_id, status, wanted, _outputs(layout, motion_id, stage))
         write_atomic(key, run.to_json())
         outcome.runs.append(run)

@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db import tables
 from motiondb.formats.mmm import write_mmm
-from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, run_batch
+from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, public_roots, run_batch
 from motiondb.layout import Layout
 from motiondb.manifest import read_manifest
 from motiondb.options import Reconstruction
@@ -47,8 +47,7 @@ class ReconstructJob:
         """Reconstruct one motion; write its tables, MMM file and status; its status."""
         layout = self.layout
         manifest = read_manifest(layout.manifest(motion_id))
-        roots = (*(((manifest.raw_root, "raw"),) if manifest.raw_root else ()),
-                 (layout.root, "derived"))
+        roots = public_roots(layout, manifest.raw_root)
 
         def work():
             produced, motions, fits = reconstruct_motion(

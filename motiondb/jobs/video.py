@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.files import sha256
-from motiondb.jobs.batches import BatchOutcome, fingerprint, run_batch
+from motiondb.jobs.batches import BatchOutcome, fingerprint, public_roots, run_batch
 from motiondb.layout import Layout
 from motiondb.manifest import read_manifest
 from motiondb.media import anonymise
@@ -43,8 +43,7 @@ class VideoJob:
         folder = layout.videos(motion_id)
         shutil.rmtree(folder, ignore_errors=True)  # no file of an earlier run stays
         folder.mkdir(parents=True)
-        roots = (*(((manifest.raw_root, "raw"),) if manifest.raw_root else ()),
-                 (layout.root, "derived"))
+        roots = public_roots(layout, manifest.raw_root)
 
         def work():
             try:

@@ -23,7 +23,7 @@ run: setup
 	$(VENV)/bin/snakemake
 
 test: setup browser
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n auto --dist loadfile  # one worker per core; a module stays on one worker
 
 bench: setup
 	$(PY) -m bench

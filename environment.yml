@@ -29,6 +29,7 @@ dependencies:
   - pinocchio=4.1.0
   - pyarrow=26.0.1
   - pytest=9.2.0
+  - pytest-xdist=3.8.0
   - python-duckdb=2.0.1
   - pyyaml=6.0.4
   - ruff=0.17.7

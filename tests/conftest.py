@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import subprocess
 import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 
-from motiondb.resources import SHARED_DATA
+from motiondb.resources import PROJECT_ROOT, SHARED_DATA
 
 
 @pytest.fixture(scope="session")
@@ -20,24 +24,104 @@ def shared_data() -> Path:
     return SHARED_DATA
 
 
+def _snakemake_command() -> list[str]:
+    """The workflow's command line (the environment's Snakemake)."""
+    return [str(Path(sys.executable).parent / "snakemake")]
+
+
 def snakemake(*args: str, cwd: Path | None = None,
               env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     """Run the project's workflow with extra arguments (and extra environment variables);
     returns the finished process."""
-    from motiondb.resources import PROJECT_ROOT
+    with project_files():
+        return subprocess.run([*_snakemake_command(), *args], cwd=cwd or PROJECT_ROOT,
+                              capture_output=True, text=True, env={**os.environ, **(env or {})})
 
-    command = [str(Path(sys.executable).parent / "snakemake"), *args]
-    return subprocess.run(command, cwd=cwd or PROJECT_ROOT, capture_output=True, text=True,
-                          env={**os.environ, **(env or {})})
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Modules that need the default workflow's results run last, so that the workflow
+    (started in the background before the first test) runs beside the other tests."""
+    late = {item.path for item in items if "workflow_results" in item.fixturenames}
+    items.sort(key=lambda item: item.path in late)  # stable: each module stays in one piece
+
+
+def _session_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder that every process of the test session shares (pytest-xdist's workers
+    each have a folder below it)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+# Runs the workflow in its own process group, writes its exit status atomically when it ends,
+# and stops it when the pytest process that started the session (argv[1]) is gone.
+_WATCHDOG = """
+import os, signal, subprocess, sys, time
+session, status, log, command = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4:]
+with open(log, "w") as output:
+    run = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
+                           start_new_session=True)
+while run.poll() is None:
+    try:
+        os.kill(session, 0)
+    except ProcessLookupError:
+        os.killpg(run.pid, signal.SIGKILL)
+        sys.exit(1)
+    time.sleep(0.5)
+with open(status + ".part", "w") as handle:
+    handle.write(str(run.returncode))
+os.replace(status + ".part", status)
+"""
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _start_workflow(request: pytest.FixtureRequest,
+                    tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Start the default workflow (the bundled sample) in the background, once per test
+    session, when a collected test needs it."""
+    if not any("workflow_results" in item.fixturenames for item in request.session.items):
+        return
+    folder = _session_folder(tmp_path_factory)
+    try:
+        (folder / "workflow").mkdir()  # the first process of the session starts it
+    except FileExistsError:
+        return
+    session = os.getppid() if os.environ.get("PYTEST_XDIST_WORKER") else os.getpid()
+    command = [*_snakemake_command(), "--config", f"results={folder / 'workflow'}"]
+    subprocess.Popen([sys.executable, "-c", _WATCHDOG, str(session),
+                      str(folder / "workflow.status"), str(folder / "workflow.log"), *command],
+                     cwd=PROJECT_ROOT, start_new_session=True)
 
 
 @pytest.fixture(scope="session")
 def workflow_results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Results folder of the default workflow (the bundled sample), run once per session."""
-    results = tmp_path_factory.mktemp("results")
-    run = snakemake("--config", f"results={results}")
-    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    return results
+    folder = _session_folder(tmp_path_factory)
+    status = folder / "workflow.status"
+    while not status.is_file():
+        time.sleep(0.5)
+    assert status.read_text() == "0", (folder / "workflow.log").read_text()[-6000:]
+    return folder / "workflow"
+
+
+_EDITING: list[int] = []  # set while this process holds the checkout's files exclusively
+
+
+@contextmanager
+def project_files(mode: int = fcntl.LOCK_SH) -> Iterator[None]:
+    """Hold the checkout's files while a workflow reads them (shared) or while a test edits one
+    (``fcntl.LOCK_EX``), across the processes of the test session (pytest-xdist's workers)."""
+    if _EDITING:  # this process edits them: its own workflow runs read the edit
+        yield
+        return
+    lock = PROJECT_ROOT / ".snakemake" / "tests.lock"
+    lock.parent.mkdir(exist_ok=True)
+    with open(lock, "a") as handle:
+        fcntl.flock(handle, mode)
+        _EDITING.extend([1] if mode == fcntl.LOCK_EX else [])
+        try:
+            yield
+        finally:
+            _EDITING.clear()
 
 
 @pytest.fixture(scope="session")

@@ -69,10 +69,13 @@ def checkout(dest: Path) -> Path:
     return dest
 
 
+BATCHES = 2  # batches of the hostile lab's runs: fewer jobs for its five short motions
+
+
 def workflow_command(raw: Path, results: Path) -> list[str]:
     """The workflow on the hostile lab, calibration switched on from the command line."""
     return [str(Path(sys.executable).parent / "snakemake"), "--config", f"raw={raw}",
-            f"results={results}", 'ik={"calibrate": true}']
+            f"results={results}", 'ik={"calibrate": true}', f"jobs={{batches: {BATCHES}}}"]
 
 
 def held(path: Path) -> bool:

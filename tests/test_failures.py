@@ -17,8 +17,9 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import snakemake
+from conftest import project_files, snakemake
 from lab import (
+    BATCHES,
     FAILED,
     checkout,
     held,
@@ -31,9 +32,9 @@ from lab import (
 from motiondb.db import index
 from motiondb.jobs.batches import batch_of
 from motiondb.layout import TABLES, Layout
-from motiondb.options import defaults
 from motiondb.privacy import PrivacyError, check_tables, load_gate, require_clean
 from motiondb.release.archive import build_release
+from motiondb.resources import PROJECT_ROOT
 from motiondb.sample.writer import SUBJECTS
 from motiondb.stage import StageTimeout, guarded, public_message, time_limit
 from motiondb.taxonomy import load_tree
@@ -48,7 +49,9 @@ def lab(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, object]:
     raw = tmp_path_factory.mktemp("raw")
     hostile_lab(raw)
     results = tmp_path_factory.mktemp("results")
-    run = snakemake("--config", f"raw={raw}", f"results={results}", 'ik={"calibrate": true}')
+    with project_files():
+        run = subprocess.run(workflow_command(raw, results), cwd=PROJECT_ROOT,
+                             capture_output=True, text=True)
     return raw, results, run
 
 
@@ -79,7 +82,7 @@ def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
     for motion, stage in FAILED.items():
         assert f"{motion} [{stage}]: " in summary
     # job blocks are shown: a job that fails names its batch, whose log names the motions
-    batch = batch_of("walk_00002", defaults().batches)
+    batch = batch_of("walk_00002", BATCHES)
     assert f"wildcards: batch={batch}" in run.stdout + run.stderr
 
 
@@ -262,24 +265,25 @@ def lab_again(tmp_path_factory: pytest.TempPathFactory):
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(results)],
                              capture_output=True).returncode == 0
     try:
-        if mounted:
-            faults["disk full"] = subprocess.run(command, cwd=first, env=env, text=True,
-                                                 capture_output=True)
-            subprocess.run(["mount", "-o", "remount,size=512m", str(results)], check=True)
-        killed = subprocess.Popen(command, cwd=first, env=env, start_new_session=True,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        wait_for(lambda: held(results / ".motiondb.lock") or killed.poll() is not None)
-        time.sleep(2.0)  # jobs are running
-        os.killpg(killed.pid, signal.SIGKILL)
-        killed.wait()
-        faults["stale locks"] = sorted((first / ".snakemake" / "locks").glob("*.lock"))
-        resumed = subprocess.Popen(command, cwd=first, env=env, text=True,
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        wait_for(lambda: held(results / ".motiondb.lock") or resumed.poll() is not None)
-        faults["second checkout"] = subprocess.run(command, cwd=other, env=env, text=True,
-                                                   capture_output=True)
-        out, err = resumed.communicate()
-        faults["resumed"] = subprocess.CompletedProcess(command, resumed.returncode, out, err)
+        with project_files():  # the checkout's files, not edited meanwhile
+            if mounted:
+                faults["disk full"] = subprocess.run(command, cwd=first, env=env, text=True,
+                                                     capture_output=True)
+                subprocess.run(["mount", "-o", "remount,size=512m", str(results)], check=True)
+            killed = subprocess.Popen(command, cwd=first, env=env, start_new_session=True,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            wait_for(lambda: held(results / ".motiondb.lock") or killed.poll() is not None)
+            time.sleep(2.0)  # jobs are running
+            os.killpg(killed.pid, signal.SIGKILL)
+            killed.wait()
+            faults["stale locks"] = sorted((first / ".snakemake" / "locks").glob("*.lock"))
+            resumed = subprocess.Popen(command, cwd=first, env=env, text=True,
+                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            wait_for(lambda: held(results / ".motiondb.lock") or resumed.poll() is not None)
+            faults["second checkout"] = subprocess.run(command, cwd=other, env=env, text=True,
+                                                       capture_output=True)
+            out, err = resumed.communicate()
+            faults["resumed"] = subprocess.CompletedProcess(command, resumed.returncode, out, err)
         yield raw, results, faults
     finally:
         if mounted:

@@ -320,8 +320,9 @@ def test_croissant_validates_with_mlcroissant(unpacked: Path) -> None:
     assert [r["subjects/height_m"] for r in records] == [e["height_m"] for e in expected]
     document = json.loads(path.read_text())
     assert {r["@id"] for r in document["recordSet"]} == _published_tables(unpacked)
-    markers = list(dataset.records("markers"))
-    assert len(markers) == pq.read_table(unpacked / "tables" / "markers").num_rows
+    com = list(dataset.records("com"))  # a partitioned table: a FileSet of every part
+    parts = sorted((unpacked / "tables" / "com").glob("*.parquet"))
+    assert len(parts) > 1 and len(com) == pq.read_table(unpacked / "tables" / "com").num_rows
     unlicensed = {k: v for k, v in document.items() if k != "license"}
     assert any("license" in w for w in mlc.Dataset(jsonld=unlicensed).metadata.ctx.issues.warnings)
     subjects = next(r for r in document["recordSet"] if r["@id"] == "subjects")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import re
 import shutil
@@ -10,7 +11,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from conftest import snakemake
+from conftest import project_files, snakemake
 
 from motiondb.body.model import DEFAULT_MODEL
 from motiondb.db.tables import TABLES
@@ -129,13 +130,14 @@ def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_f
     reconstruction and what follows, and no ingestion or video job; an edited taxonomy reruns
     ingestion (tags are resolved there) and so everything after it. (Snakemake compares the
     inputs' checksums: the edit is a YAML comment, taken back afterwards.)"""
-    before, content = data_file.stat(), data_file.read_bytes()
-    try:
-        data_file.write_bytes(content + b"\n# edited by a test\n")
-        jobs = _planned_jobs(workflow_results)
-    finally:
-        data_file.write_bytes(content)
-        os.utime(data_file, ns=(before.st_atime_ns, before.st_mtime_ns))
+    with project_files(fcntl.LOCK_EX):  # no other test's workflow reads the edit
+        before, content = data_file.stat(), data_file.read_bytes()
+        try:
+            data_file.write_bytes(content + b"\n# edited by a test\n")
+            jobs = _planned_jobs(workflow_results)
+        finally:
+            data_file.write_bytes(content)
+            os.utime(data_file, ns=(before.st_atime_ns, before.st_mtime_ns))
     assert {rule for rule, _ in jobs} == reruns
     per_batch = [rule for rule, w in jobs if w]
     batches = len(list((workflow_results / "batches" / "ingest").glob("*.json")))

@@ -50,10 +50,20 @@ def unpinned() -> None:
         os.sched_setaffinity(0, range(os.cpu_count() or 1))
 
 
-def timed(command: Sequence[str], cwd: Path = PROJECT_ROOT) -> Timed:
-    """Run ``command`` (PYTHONPATH starting with the project root), output captured."""
+ACCOUNTING = Path(__file__).parent / "accounting"
+"""Folder of the ``sitecustomize`` that makes every Python process account for itself."""
+
+
+def timed(command: Sequence[str], cwd: Path = PROJECT_ROOT, accounts: Path | None = None) -> Timed:
+    """Run ``command`` (PYTHONPATH starting with the project root), output captured; with
+    ``accounts``, every Python process below it appends its CPU time and peak memory to that
+    file (``bench/accounting/sitecustomize.py``)."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(PROJECT_ROOT), env.get("PYTHONPATH")]))
+    folders = [str(ACCOUNTING)] if accounts else []
+    env["PYTHONPATH"] = os.pathsep.join(
+        filter(None, [*folders, str(PROJECT_ROOT), env.get("PYTHONPATH")]))
+    if accounts:
+        env["MOTIONDB_BENCH_ACCOUNTS"] = str(accounts)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
     done = subprocess.run(list(command), cwd=cwd, env=env, stdout=subprocess.PIPE,

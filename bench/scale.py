@@ -10,12 +10,10 @@ is picked up; ``python -m bench``'s pinning to one core is undone):
   ``getrusage(RUSAGE_CHILDREN)`` around the subprocess: Snakemake itself and every job), the
   captured seconds (Σ ``duration_s`` of ``tables/motions.parquet``) and the target figure,
   **CPU-s per captured second** (= CPU-h per captured hour), target ≤ 0.3;
-- per stage, from Snakemake's benchmark files below ``RESULTS/benchmarks/`` grouped by their
-  first path component (the file's stem for files directly there): jobs, Σ wall s, Σ CPU s
-  (Snakemake's ``cpu_time``) and peak ``max_rss``; rules without a ``benchmark:`` directive are
-  in the total only (the "rest" row, with Snakemake itself and what sampling misses: Snakemake
-  samples a job's CPU time every second, every 30 s after its first 30 s, and keeps the last
-  sample, so the stage figures are lower bounds);
+- per stage: every Python process of the run (Snakemake and each job) appends its own CPU
+  time and peak RSS at exit (``bench/accounting/sitecustomize.py`` on ``PYTHONPATH``); grouped
+  by the job's script (``process_stage``): processes, Σ CPU s, the largest peak RSS. The rest
+  of the total is what no Python process accounted for (shells);
 - output size (files, bytes) of ``tables``, ``index``, ``site`` and ``motions`` below RESULTS;
 - incremental work: a dry run with everything up to date, then reruns after (a) one motion's
   tag changed to another speed of the taxonomy in its motion.yaml, (b) one motion's C3D file
@@ -31,12 +29,11 @@ capture, on 1 core and on 16 cores (CPU / cores: perfect parallelism; and the bo
 from __future__ import annotations
 
 import argparse
-import csv
+import json
 import math
 import os
 import shutil
 import tempfile
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,39 +62,35 @@ SPEEDS = ("speed/slow", "speed/medium", "speed/fast")
 
 @dataclass
 class Stage:
-    """The benchmark files of one stage: job count, Σ wall s, Σ CPU s, peak RSS (MB)."""
+    """The processes of one stage: how many, Σ CPU s, peak RSS of the largest (MB)."""
 
     jobs: int = 0
-    wall_s: float = 0.0
     cpu_s: float = 0.0
     max_rss_mb: float = 0.0
 
 
-def _number(text: str | None) -> float:
-    """A benchmark column's value (0 for ``NA`` or an empty cell)."""
-    try:
-        value = float(text or "nan")
-    except ValueError:
-        return 0.0
-    return 0.0 if math.isnan(value) else value
+def process_stage(argv: Sequence[str]) -> str:
+    """What a process accounts for: the script of a Snakemake job (Snakemake runs a ``script:``
+    job as ``python .snakemake/scripts/tmpXXXX.<script>.py``), ``snakemake`` for Snakemake
+    itself, else the name of the program (``-c`` for ``python -c``)."""
+    program = Path(argv[0]).name if argv else "python"
+    if program.startswith("tmp") and program.endswith(".py") and program.count(".") >= 2:
+        return program.split(".")[-2]
+    return program
 
 
-def read_benchmarks(folder: Path, newer_than: float | None = None) -> dict[str, Stage]:
-    """Snakemake benchmark TSV files below ``folder`` grouped by stage (first path component,
-    the stem for a file directly in ``folder``), only files modified after ``newer_than``
-    (epoch seconds) when given. A file is one job; each of its rows (repeats) counts."""
+def read_accounts(path: Path) -> dict[str, Stage]:
+    """The lines of an accounts file (``bench/accounting/sitecustomize.py``) grouped by
+    :func:`process_stage` (empty when there is no file)."""
     stages: dict[str, Stage] = {}
-    for path in sorted(folder.rglob("*.tsv")):
-        if newer_than is not None and path.stat().st_mtime <= newer_than:
-            continue
-        parts = path.relative_to(folder).parts
-        stage = stages.setdefault(parts[0] if len(parts) > 1 else path.stem, Stage())
+    if not path.is_file():
+        return stages
+    for line in path.read_text(encoding="utf-8").splitlines():
+        entry = json.loads(line)
+        stage = stages.setdefault(process_stage(entry["argv"]), Stage())
         stage.jobs += 1
-        with open(path, newline="") as handle:
-            for row in csv.DictReader(handle, delimiter="\t"):
-                stage.wall_s += _number(row.get("s"))
-                stage.cpu_s += _number(row.get("cpu_time"))
-                stage.max_rss_mb = max(stage.max_rss_mb, _number(row.get("max_rss")))
+        stage.cpu_s += entry["cpu_s"]
+        stage.max_rss_mb = max(stage.max_rss_mb, entry["max_rss_mb"])
     return stages
 
 
@@ -198,11 +191,14 @@ class Result:
         return self.cold.cpu_s / self.captured_s
 
 
-def _run(raw: Path, results: Path, cores: int, log: Path) -> Timed:
-    """The workflow as a user runs it; its output is written to ``log``."""
-    done = timed(workflow(raw, results, "--cores", str(cores)))
+def _run(raw: Path, results: Path, cores: int, log: Path) -> tuple[Timed, dict[str, Stage]]:
+    """The workflow as a user runs it, its output written to ``log``; the run and the CPU and
+    memory of its processes by stage (accounted in ``log`` with the suffix ``.accounts``)."""
+    accounts = log.with_suffix(".accounts")
+    accounts.unlink(missing_ok=True)
+    done = timed(workflow(raw, results, "--cores", str(cores)), accounts=accounts)
     log.write_text(done.output, encoding="utf-8")
-    return done
+    return done, read_accounts(accounts)
 
 
 def measure(root: Path, motions: int, seconds: float, cores: int) -> Result:
@@ -211,7 +207,7 @@ def measure(root: Path, motions: int, seconds: float, cores: int) -> Result:
     write_walks(raw, motions, seconds)
     planning = dry_run(raw, results)
     planned = planned_jobs(raw, results)
-    cold = _run(raw, results, cores, root / "cold.log")
+    cold, stages = _run(raw, results, cores, root / "cold.log")
     if not (results / "tables" / "motions.parquet").is_file():
         raise RuntimeError(f"the cold run failed (see {root / 'cold.log'}):\n"
                            f"{cold.output[-3000:]}")
@@ -219,15 +215,13 @@ def measure(root: Path, motions: int, seconds: float, cores: int) -> Result:
                           columns=["duration_s", "status"]).to_pydict()
     result = Result(motions, float(sum(table["duration_s"])),
                     sum(s != "ok" for s in table["status"]), planning, planned, cold,
-                    read_benchmarks(results / "benchmarks"), output_size(results),
+                    stages, output_size(results),
                     dry_run(raw, results))
     first = sorted(p.name for p in (raw / "motions").iterdir())[0]
     for name, change in (("tags", _retag), ("c3d", _replace_c3d), ("nothing", None)):
-        began = time.time()
         what = change(raw, first) if change else "nothing changed"
-        done = _run(raw, results, cores, root / f"rerun-{name}.log")
-        result.reruns.append(Rerun(name, what, done, finished_rules(done.output),
-                                   read_benchmarks(results / "benchmarks", newer_than=began)))
+        done, stages = _run(raw, results, cores, root / f"rerun-{name}.log")
+        result.reruns.append(Rerun(name, what, done, finished_rules(done.output), stages))
     return result
 
 
@@ -252,18 +246,18 @@ def section(r: Result, cores: int) -> list[str]:
         f"second** (= CPU-h per captured hour; target ≤ {TARGET_CPU_PER_CAPTURED_S:g}: "
         f"{'PASS' if r.cpu_per_captured_s <= TARGET_CPU_PER_CAPTURED_S else 'MISS'}); "
         f"{r.cold.cpu_s / r.motions:.1f} CPU-s per motion", "",
-        "| stage | jobs | Σ wall s | Σ CPU s | CPU s per motion | CPU share | peak RSS MB |",
-        "|---|--:|--:|--:|--:|--:|--:|"]
+        "| stage (processes) | processes | Σ CPU s | CPU s per motion | CPU share | "
+        "peak RSS MB |", "|---|--:|--:|--:|--:|--:|"]
     for name, s in sorted(r.stages.items(), key=lambda item: -item[1].cpu_s):
-        lines.append(f"| {name} | {s.jobs:,} | {s.wall_s:,.1f} | {s.cpu_s:,.1f} | "
+        lines.append(f"| {name} | {s.jobs:,} | {s.cpu_s:,.1f} | "
                      f"{s.cpu_s / r.motions:.2f} | {s.cpu_s / r.cold.cpu_s:.0%} | "
                      f"{s.max_rss_mb:,.0f} |")
     rest = r.cold.cpu_s - sum(s.cpu_s for s in r.stages.values())
-    lines += [f"| rest: Snakemake, rules without benchmark files, sampling | | | {rest:,.1f} | "
+    lines += [f"| rest: processes that are not Python (shells) | | {rest:,.1f} | "
               f"{rest / r.motions:.2f} | {rest / r.cold.cpu_s:.0%} | |", "",
               "| output | files | MB |", "|---|--:|--:|"]
     lines += [f"| {name} | {count:,} | {_mb(size)} |" for name, (count, size) in r.sizes.items()]
-    lines += ["", "| incremental run | wall s | CPU s | jobs finished | benchmarked CPU s |",
+    lines += ["", "| incremental run | wall s | CPU s | jobs finished | accounted CPU s |",
               "|---|--:|--:|---|--:|",
               f"| dry run, all up to date | {r.up_to_date.wall_s:.1f} | "
               f"{r.up_to_date.cpu_s:.1f} | none | |"]
@@ -297,9 +291,9 @@ def summary(results: list[Result], cores: int) -> list[str]:
     by_capture = results[-1].cpu_per_captured_s * KIT_CAPTURED_S
     by_count = project(ns, figures["cold CPU s"], KIT_MOTIONS)
     stage_cpu = {n: project(ns, figures[f"{n} CPU s"], KIT_MOTIONS) for n in stages}
-    stage_jobs = {n: 1.0 if set(figures[f"{n} jobs"]) == {1.0}  # one job at every size
-                  else project(ns, figures[f"{n} jobs"], KIT_MOTIONS) for n in stages}
-    rest = max(by_count - sum(stage_cpu.values()), 0.0)  # Snakemake and unbenchmarked rules
+    # processes per stage are set by jobs.batches, not by N: the largest size's counts
+    stage_jobs = {n: figures[f"{n} jobs"][-1] for n in stages}
+    rest = max(by_count - sum(stage_cpu.values()), 0.0)  # processes that are not Python
     lines += ["", f"KIT-sized database ({KIT_MOTIONS:,} recordings, {KIT_CAPTURED_S / 3600:.2f} h "
               f"of capture; the largest size's {results[-1].cpu_per_captured_s:.2f} CPU-s per "
               f"captured second, and the fit in N with walks of "
@@ -313,10 +307,10 @@ def summary(results: list[Result], cores: int) -> list[str]:
         lines.append(f"| {label} | {cpu / 3600:,.1f} | {cpu / 3600:,.1f} | "
                      f"{cpu / 16 / 3600:,.2f} | {bound / 3600:,.2f} |")
     jobs = ", ".join(f"{n} {stage_jobs[n]:,.0f}" for n in stages)
-    lines += ["", f"Jobs per benchmarked stage at N = 6,701 (fit): {jobs}. The 16-core figures "
-              "assume perfect parallelism (no waiting between stages, no I/O contention); the "
-              "CPU Snakemake itself and the rules without benchmark files use is spread over 16 "
-              f"cores too. Measured with `--cores {cores}`.", ""]
+    lines += ["", f"Processes per stage (those of the largest size; `jobs.batches` sets them, "
+              f"not N): {jobs}. The 16-core figures assume perfect parallelism (no waiting "
+              "between stages, no I/O contention); the last column lets each stage use at most "
+              f"as many cores as it has processes. Measured with `--cores {cores}`.", ""]
     return lines
 
 

@@ -36,16 +36,37 @@ def _random_state(kin, rng):
     return q, rng.normal(0.0, 1.0, kin.nq)
 
 
-def test_eq1_matches_pinocchio_centroidal_momentum(kin) -> None:
+def _eq1(kin, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. 1 (Mandery et al. 2016) summed segment by segment from pinocchio's joint poses and
+    velocities: CoM, CoM velocity, Σ mᵢ (rᵢ − c) × (ṙᵢ − ċ) + Rᵢ Iᵢ ωᵢ."""
+    model, data = kin.model, kin.new_data()
+    pin.forwardKinematics(model, data, q, v)
+    joints = [i for i in range(1, model.njoints) if model.inertias[i].mass > 0.0]
+    mass = np.array([model.inertias[i].mass for i in joints])
+    lever = np.array([model.inertias[i].lever for i in joints])
+    inertia = np.array([model.inertias[i].inertia for i in joints])
+    rotation = np.array([data.oMi[i].rotation for i in joints])
+    origin = np.array([data.oMi[i].translation for i in joints])
+    linear = np.array([data.v[i].linear for i in joints])
+    angular = np.array([data.v[i].angular for i in joints])  # local (joint) frame
+    r = origin + np.einsum("kij,kj->ki", rotation, lever)
+    rdot = np.einsum("kij,kj->ki", rotation, linear + np.cross(angular, lever))
+    spin = np.einsum("kij,kjl,kl->i", rotation, inertia, angular)
+    com, com_velocity = mass @ r / mass.sum(), mass @ rdot / mass.sum()
+    orbital = (mass[:, None] * np.cross(r - com, rdot - com_velocity)).sum(axis=0)
+    return com, com_velocity, orbital + spin
+
+
+def test_momentum_matches_eq1_segment_by_segment(kin) -> None:
     rng = np.random.default_rng(7)
     data = kin.new_data()
     for _ in range(20):
         q, v = _random_state(kin, rng)
-        com, com_velocity, momentum = mechanics.body_momentum(kin, q, v)
-        hg = pin.computeCentroidalMomentum(kin.model, data, q, v)
-        assert np.allclose(com, data.com[0], atol=1e-12)
-        assert np.allclose(com_velocity, hg.linear / kin.body.mass, atol=1e-10)
-        assert np.allclose(momentum, hg.angular, rtol=1e-9, atol=1e-10)
+        com, com_velocity, momentum = mechanics.body_momentum(kin, q, v, data)
+        expected = _eq1(kin, q, v)
+        assert np.allclose(com, expected[0], atol=1e-12)
+        assert np.allclose(com_velocity, expected[1], atol=1e-10)
+        assert np.allclose(momentum, expected[2], rtol=1e-9, atol=1e-10)
         ag = pin.ccrba(kin.model, data, q, v)  # A_g(q) q̇, the centroidal momentum matrix
         assert np.allclose(momentum, (ag @ v)[3:], rtol=1e-9, atol=1e-10)
 

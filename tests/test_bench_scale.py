@@ -2,46 +2,50 @@
 
 from __future__ import annotations
 
-import os
+import json
+import sys
 from pathlib import Path
 
 import pytest
 
-from bench.planning import finished_rules, job_stats
-from bench.scale import growth, project, read_benchmarks
-
-HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+from bench.planning import finished_rules, job_stats, timed
+from bench.scale import growth, process_stage, project, read_accounts
 
 
-def _tsv(path: Path, *rows: tuple[float | str, float | str, float | str]) -> None:
-    """A benchmark file with rows of (s, max_rss, cpu_time)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(HEADER + "".join(f"{s}\t0:00:01\t{rss}\t1\t1\t1\t0\t0\t50\t{cpu}\n"
-                                     for s, rss, cpu in rows))
+def test_every_python_process_accounts_for_itself(tmp_path: Path) -> None:
+    """A job script and a child Python process each append their own line; the total of the
+    run (getrusage of the children) is at least their sum."""
+    script = tmp_path / ".snakemake" / "scripts" / "tmp1a2b3c.reconstruct.py"
+    script.parent.mkdir(parents=True)
+    script.write_text("import subprocess, sys\n"
+                      "x = sum(i * i for i in range(3_000_000))\n"
+                      "subprocess.run([sys.executable, '-c', 'b = bytearray(50 * 2**20)'],"
+                      " check=True)\n")
+    accounts = tmp_path / "run.accounts"
+    done = timed([sys.executable, str(script)], cwd=tmp_path, accounts=accounts)
+    assert done.returncode == 0, done.output
+    stages = read_accounts(accounts)
+    assert sorted(stages) == ["-c", "reconstruct"]
+    assert stages["reconstruct"].jobs == stages["-c"].jobs == 1
+    assert stages["reconstruct"].cpu_s > 0.05
+    assert stages["-c"].max_rss_mb > 50 > stages["reconstruct"].max_rss_mb
+    assert sum(s.cpu_s for s in stages.values()) <= done.cpu_s + 0.01
+    assert read_accounts(tmp_path / "missing") == {}
 
 
-def test_benchmarks_grouped_by_stage(tmp_path: Path) -> None:
-    _tsv(tmp_path / "reconstruct" / "walk_00000.tsv", (2.0, 300.0, 1.5))
-    _tsv(tmp_path / "reconstruct" / "b007.tsv", (3.0, 400.0, 2.5))
-    _tsv(tmp_path / "video" / "sub" / "walk_00000.tsv", (1.0, "NA", "NA"))
-    _tsv(tmp_path / "site.tsv", (4.0, 500.0, 3.0), (6.0, 700.0, 5.0))
-    stages = read_benchmarks(tmp_path)
-    assert sorted(stages) == ["reconstruct", "site", "video"]
-    reconstruct = stages["reconstruct"]
-    assert (reconstruct.jobs, reconstruct.wall_s, reconstruct.cpu_s) == (2, 5.0, 4.0)
-    assert reconstruct.max_rss_mb == 400.0
-    assert (stages["video"].jobs, stages["video"].cpu_s, stages["video"].max_rss_mb) == (1, 0, 0)
-    site = stages["site"]  # repeats: every row counts, one job
-    assert (site.jobs, site.wall_s, site.cpu_s, site.max_rss_mb) == (1, 10.0, 8.0, 700.0)
-
-
-def test_benchmarks_newer_than(tmp_path: Path) -> None:
-    _tsv(tmp_path / "analysis" / "old.tsv", (1.0, 1.0, 1.0))
-    _tsv(tmp_path / "analysis" / "new.tsv", (2.0, 1.0, 2.0))
-    os.utime(tmp_path / "analysis" / "old.tsv", (1000.0, 1000.0))
-    stages = read_benchmarks(tmp_path, newer_than=2000.0)
-    assert (stages["analysis"].jobs, stages["analysis"].cpu_s) == (1, 2.0)
-    assert read_benchmarks(tmp_path / "missing") == {}
+def test_processes_grouped_by_stage(tmp_path: Path) -> None:
+    accounts = tmp_path / "run.accounts"
+    lines = [(["/venv/bin/snakemake", "--cores", "2"], 4.0, 300.0),
+             ([".snakemake/scripts/tmpx1.analysis.py"], 1.5, 400.0),
+             ([".snakemake/scripts/tmpy2.analysis.py"], 2.5, 420.0),
+             (["/usr/lib/x.py"], 0.5, 10.0)]
+    accounts.write_text("".join(json.dumps({"argv": a, "cpu_s": c, "max_rss_mb": m}) + "\n"
+                                for a, c, m in lines))
+    stages = read_accounts(accounts)
+    assert sorted(stages) == ["analysis", "snakemake", "x.py"]
+    analysis = stages["analysis"]
+    assert (analysis.jobs, analysis.cpu_s, analysis.max_rss_mb) == (2, 4.0, 420.0)
+    assert process_stage([]) == "python"
 
 
 def test_growth_and_projection() -> None:

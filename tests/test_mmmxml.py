@@ -4,6 +4,7 @@ the written element structure and errors that name the file."""
 from __future__ import annotations
 
 import doctest
+import math
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import fields, replace
@@ -282,6 +283,24 @@ def test_naive_unit_conversion_would_not_be_exact() -> None:
     assert (naive != values).sum() > 10
     exact = np.array([mmm._mm_to_m(mmm._format_mm(v)) for v in values.tolist()])
     np.testing.assert_array_equal(exact, values)
+
+
+def test_millimetres_are_the_exact_decimal_shift() -> None:
+    """The text shift of the writer equals Decimal's exact shift of the shortest decimal, over
+    magnitudes from 1e-12 m to 1e19 m, signed zeros and non-finite values."""
+    rng = np.random.default_rng(1)
+    values = [*rng.normal(0.0, 1.0, 5000),
+              *(rng.normal(0.0, 1.0, 5000) * 10.0 ** rng.integers(-12, 20, 5000)),
+              0.0, -0.0, 1.0, 0.5, 1e-4, 1e-5, 1e15, 1e16, float("nan"), float("-inf")]
+    for value in values:
+        mm = Decimal(repr(float(value))).scaleb(3)
+        if not math.isfinite(value):
+            expected = repr(float(value))
+        elif mm.is_zero():
+            expected = "-0" if mm.is_signed() else "0"
+        else:
+            expected = format(mm, "f" if -7 <= mm.adjusted() <= 21 else "e")
+        assert mmm._format_mm(value) == expected, value
 
 
 def test_round_trip_synthetic_mmm2(tmp_path: Path) -> None:

@@ -97,8 +97,10 @@ def analyse_subject(
 ) -> SubjectAnalysis:
     """CoM, angular momentum, contacts, support margin and phases of one subject."""
     v = mechanics.joint_velocities(q, rate_hz, options.smoothing_s)
-    dyn = mechanics.dynamics(kin, q, v)
-    contacts = mechanics.detect_contacts(mechanics.contact_points(kin, q), boxes, rate_hz, options)
+    data = kin.new_data()  # scratch data, made once (tens of ms for the MMM model)
+    dyn = mechanics.dynamics(kin, q, v, data)
+    contacts = mechanics.detect_contacts(mechanics.contact_points(kin, q, data), boxes, rate_hz,
+                                         options)
     margin = mechanics.support_margin(dyn.com_m, contacts.support_points)
     phases = mechanics.support_phases(contacts, np.isfinite(q).all(axis=1))
     return SubjectAnalysis(subject_id, times, dyn, contacts, margin, phases)

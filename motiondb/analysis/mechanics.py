@@ -21,6 +21,7 @@ up, floor plane z = 0), SI units.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -178,43 +179,26 @@ def joint_velocities(q: np.ndarray, rate_hz: float, smoothing_s: float = 0.07) -
 # --- centre of mass and angular momentum ---------------------------------------------------
 
 
-def _massive_joints(kin: Kinematics) -> list[int]:
-    return [i for i in range(1, kin.model.njoints) if kin.model.inertias[i].mass > 0.0]
-
-
 def body_momentum(
     kin: Kinematics, q: np.ndarray, v: np.ndarray, data: pin.Data | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """CoM (m), CoM velocity (m/s) and angular momentum about the CoM (kg·m²/s, eq. 1) of one
-    configuration ``q`` moving with ``v``."""
-    model = kin.model
+    """CoM (m), CoM velocity (m/s) and angular momentum about the CoM (kg·m²/s) of one
+    configuration ``q`` moving with ``v``: eq. 1, Σᵢ mᵢ (rᵢ − c) × (ṙᵢ − ċ) + Iᵢ ωᵢ over the
+    segments, which is the angular part of the centroidal momentum (pinocchio's
+    ``computeCentroidalMomentum``, one pass over the tree)."""
     data = data or kin.new_data()
-    pin.forwardKinematics(model, data, q, v)
-    joints = _massive_joints(kin)
-    mass = np.array([model.inertias[i].mass for i in joints])
-    lever = np.array([model.inertias[i].lever for i in joints])
-    inertia = np.array([model.inertias[i].inertia for i in joints])
-    rotation = np.array([data.oMi[i].rotation for i in joints])
-    origin = np.array([data.oMi[i].translation for i in joints])
-    linear = np.array([data.v[i].linear for i in joints])
-    angular = np.array([data.v[i].angular for i in joints])  # local (joint) frame
-    r = origin + np.einsum("kij,kj->ki", rotation, lever)
-    rdot = np.einsum("kij,kj->ki", rotation, linear + np.cross(angular, lever))
-    # Iᵢ ωᵢ in the world: R I ω_local (= R I Rᵀ ω_world)
-    spin = np.einsum("kij,kjl,kl->i", rotation, inertia, angular)
-    total = mass.sum()
-    com = mass @ r / total
-    com_velocity = mass @ rdot / total
-    orbital = (mass[:, None] * np.cross(r - com, rdot - com_velocity)).sum(axis=0)
-    return com, com_velocity, orbital + spin
+    momentum = pin.computeCentroidalMomentum(kin.model, data, q, v)
+    return data.com[0].copy(), momentum.linear / data.mass[0], momentum.angular.copy()
 
 
-def dynamics(kin: Kinematics, q: np.ndarray, v: np.ndarray) -> Dynamics:
+def dynamics(kin: Kinematics, q: np.ndarray, v: np.ndarray,
+             data: pin.Data | None = None) -> Dynamics:
     """CoM, CoM velocity and angular momentum per frame of ``q`` with velocities ``v``; the
-    CoM is given wherever ``q`` is, the velocities wherever ``v`` is too."""
+    CoM is given wherever ``q`` is, the velocities wherever ``v`` is too (``data``: scratch
+    data of ``kin``'s model, made when not given)."""
     n = len(q)
     com, velocity, momentum = (np.full((n, 3), np.nan) for _ in range(3))
-    data = kin.new_data()
+    data = data or kin.new_data()
     for k in range(n):
         if not np.isfinite(q[k]).all():
             continue
@@ -228,9 +212,11 @@ def dynamics(kin: Kinematics, q: np.ndarray, v: np.ndarray) -> Dynamics:
 # --- contacts ------------------------------------------------------------------------------
 
 
-def contact_points(kin: Kinematics, q: np.ndarray) -> dict[str, np.ndarray]:
-    """World positions (n, k, 3) of every contact body's points (NaN for unfitted frames)."""
-    model, data = kin.model, kin.new_data()
+def contact_points(kin: Kinematics, q: np.ndarray,
+                   data: pin.Data | None = None) -> dict[str, np.ndarray]:
+    """World positions (n, k, 3) of every contact body's points (NaN for unfitted frames;
+    ``data``: scratch data of ``kin``'s model, made when not given)."""
+    model, data = kin.model, data or kin.new_data()
     height = kin.body.height
     out = {b.name: np.full((len(q), len(b.points), 3), np.nan) for b in CONTACT_BODIES}
     local = {b.name: np.array(b.points) * height for b in CONTACT_BODIES}
@@ -349,12 +335,12 @@ def support_phases(contacts: Contacts, fitted: np.ndarray) -> list[Phase]:
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (m, 2) of 2-D points in counter-clockwise order (monotone chain)."""
-    unique = np.unique(np.round(points, 12), axis=0)
+    unique = sorted(set(map(tuple, np.round(points, 12).tolist())))
     if len(unique) < 3:
-        return unique
+        return np.array(unique, dtype=float).reshape(-1, 2)
 
-    def half(sequence: np.ndarray) -> list[np.ndarray]:
-        chain: list[np.ndarray] = []
+    def half(sequence: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        chain: list[tuple[float, float]] = []
         for p in sequence:
             while len(chain) >= 2:
                 a, b = chain[-2], chain[-1]
@@ -368,10 +354,13 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = 0.0 if not ab.any() else float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
+def _segment_distance(p: tuple[float, float], a: Sequence[float], b: Sequence[float]) -> float:
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    length = abx * abx + aby * aby
+    t = 0.0 if not length else min(max(((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / length,
+                                       0.0), 1.0)
+    dx, dy = p[0] - (a[0] + t * abx), p[1] - (a[1] + t * aby)
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def polygon_margin(point: np.ndarray, hull: np.ndarray) -> float:
@@ -379,15 +368,16 @@ def polygon_margin(point: np.ndarray, hull: np.ndarray) -> float:
     outside; a hull of one or two points has no inside; NaN for no points."""
     if len(hull) == 0:
         return float("nan")
-    if len(hull) == 1:
-        return -float(np.linalg.norm(point - hull[0]))
-    edges = list(zip(hull, np.roll(hull, -1, axis=0), strict=True))
-    nearest = min(_segment_distance(point, a, b) for a, b in edges)
-    if len(hull) == 2:
+    p = (float(point[0]), float(point[1]))
+    corners = hull.tolist()
+    if len(corners) == 1:
+        return -_segment_distance(p, corners[0], corners[0])
+    edges = list(zip(corners, corners[1:] + corners[:1], strict=True))
+    nearest = min(_segment_distance(p, a, b) for a, b in edges)
+    if len(corners) == 2:
         return -nearest
     inside = all(
-        (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) >= 0
-        for a, b in edges
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0 for a, b in edges
     )
     return nearest if inside else -nearest
 

@@ -302,14 +302,23 @@ def _format(value: float) -> str:
 
 
 def _format_mm(value_m: float) -> str:
-    """Millimetres whose exact decimal / 1000 rounds to ``value_m`` (the decimal point shifted)."""
+    """Millimetres whose exact decimal / 1000 rounds to ``value_m``: the shortest decimal of
+    ``value_m`` with its point moved three places (as text; exponent forms through Decimal)."""
     text = repr(float(value_m))
-    if not math.isfinite(value_m):
-        return text
-    mm = Decimal(text).scaleb(3)
-    if mm.is_zero():
-        return "-0" if mm.is_signed() else "0"
-    return format(mm, "f" if -7 <= mm.adjusted() <= 21 else "e")
+    if "e" in text or not math.isfinite(value_m):
+        if not math.isfinite(value_m):
+            return text
+        mm = Decimal(text).scaleb(3)
+        if mm.is_zero():
+            return "-0" if mm.is_signed() else "0"
+        return format(mm, "f" if -7 <= mm.adjusted() <= 21 else "e")
+    sign, digits = ("-", text[1:]) if text[0] == "-" else ("", text)
+    whole, _, fraction = digits.partition(".")
+    fraction = fraction.ljust(3, "0")
+    integer, rest = (whole + fraction[:3]).lstrip("0"), fraction[3:].rstrip("0")
+    if not integer and not rest:
+        return sign + "0"
+    return sign + (integer or "0") + ("." + rest if rest else "")
 
 
 def _row(values: np.ndarray) -> str:

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.body.kinematics import Kinematics, build
@@ -32,8 +34,40 @@ def frame_step(rate_hz: float, fps: float = PLAYER_FPS) -> int:
 
 def _mm(values: np.ndarray) -> list:
     """Flat list of integer millimetres, None for NaN."""
-    flat = np.asarray(values, dtype=float).reshape(-1) * 1000.0
-    return [None if not np.isfinite(v) else int(np.rint(v)) for v in flat]
+    flat = np.rint(np.asarray(values, dtype=float).reshape(-1) * 1000.0)
+    finite = np.isfinite(flat)
+    out = np.where(finite, flat, 0.0).astype(np.int64).astype(object)
+    out[~finite] = None
+    return out.tolist()
+
+
+def _codes(column: pa.ChunkedArray) -> tuple[list[str], np.ndarray]:
+    """The distinct texts of a string column in sorted order and each row's index into them
+    (nulls as the empty text)."""
+    encoded = pc.dictionary_encode(pc.fill_null(column, "").combine_chunks())
+    texts = encoded.dictionary.to_pylist()
+    order = sorted(range(len(texts)), key=texts.__getitem__)
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    return [texts[i] for i in order], rank[encoded.indices.to_numpy(zero_copy_only=False)]
+
+
+_MODELS: dict[tuple, tuple[Kinematics, pin.Data]] = {}
+"""Skeleton models by subject size and calibration: motions of one subject share them."""
+
+
+def subject_kinematics(sizes: tuple[float, float], calibration: pa.Table,
+                       subject_id: str) -> tuple[Kinematics, pin.Data]:
+    """The kinematics and scratch data of the model a subject was reconstructed on
+    (:func:`subject_model`), made once per size and calibration (at most 64 kept)."""
+    mine = calibration.filter(pc.equal(calibration["subject_id"], subject_id))
+    key = (tuple(sizes), tuple(tuple(row.values()) for row in mine.to_pylist()))
+    if key not in _MODELS:
+        if len(_MODELS) >= 64:
+            _MODELS.clear()
+        kin = build(subject_model(*sizes, calibration, subject_id))
+        _MODELS[key] = kin, kin.model.createData()
+    return _MODELS[key]
 
 
 def configurations(
@@ -51,9 +85,11 @@ def configurations(
     return q
 
 
-def skeleton(kin: Kinematics, q: np.ndarray) -> tuple[list[str], list, list]:
+def skeleton(kin: Kinematics, q: np.ndarray,
+             data: pin.Data | None = None) -> tuple[list[str], list, list]:
     """Segment names, bones (index pairs) and per-frame segment origins (n, segments, 3) in m
-    of the model ``kin`` for configurations ``q``; frames with any NaN give NaN positions."""
+    of the model ``kin`` for configurations ``q``; frames with any NaN give NaN positions
+    (``data``: scratch data of the model, made when not given)."""
     names = sorted(kin.segment_frames)
     index = {name: n for n, name in enumerate(names)}
     bones = sorted(
@@ -61,7 +97,7 @@ def skeleton(kin: Kinematics, q: np.ndarray) -> tuple[list[str], list, list]:
         for s in kin.body.segments
         if s.parent is not None and s.name in index and s.parent in index
     )
-    data = kin.model.createData()
+    data = data or kin.model.createData()
     frames = [kin.segment_frames[name] for name in names]
     positions = np.full((len(q), len(names), 3), np.nan)
     for row, config in enumerate(q):
@@ -102,40 +138,40 @@ def player_payload(
         "subjects": [], "markers": None, "objects": [], "videos": list(videos),
     }
     root = read_columns(motion_dir / "root_poses.parquet")
-    angles = read_columns(motion_dir / "joint_angles.parquet")
+    angles_file = motion_dir / "joint_angles.parquet"
     calibration_file = motion_dir / "subject_calibration.parquet"
     calibration = (pq.read_table(calibration_file) if calibration_file.exists()
                    else tables.empty("subject_calibration"))
-    if root is not None and angles is not None:
+    if root is not None and angles_file.exists():
+        angles = pq.read_table(angles_file, columns=["subject_id", "joint", "frame", "angle_rad"])
+        angle_subjects = angles["subject_id"].to_numpy(zero_copy_only=False)
         for subject_id in sorted(set(root["subject_id"].tolist())):
             mine = root["subject_id"] == subject_id
             order = np.argsort(root["frame"][mine])
             per_root = {k: v[mine][order] for k, v in root.items()}
             if len(per_root["frame"]) != n:
                 continue
-            joint_values = {}
-            sel = angles["subject_id"] == subject_id
-            for joint in sorted(set(angles["joint"][sel].tolist())):
-                rows = sel & (angles["joint"] == joint)
-                values = np.full(int(n), np.nan)
-                values[angles["frame"][rows]] = angles["angle_rad"][rows]
-                joint_values[joint] = values
-            body = subject_model(*subject_sizes[subject_id], calibration, subject_id)
-            kin = build(body)
-            q = configurations(per_root, joint_values, kin.coordinate_names, picks)
-            names, bones, positions = skeleton(kin, q)
+            rows = angles.filter(pa.array(angle_subjects == subject_id))
+            joints, codes = _codes(rows["joint"])
+            grid = np.full((len(joints), int(n)), np.nan)
+            grid[codes, rows["frame"].to_numpy()] = rows["angle_rad"].to_numpy()
+            kin, data = subject_kinematics(subject_sizes[subject_id], calibration, subject_id)
+            q = configurations(per_root, dict(zip(joints, grid, strict=True)),
+                               kin.coordinate_names, picks)
+            names, bones, positions = skeleton(kin, q, data)
             payload["subjects"].append(
                 {"id": subject_id, "segments": names, "bones": bones, "xyz_mm": _mm(positions)}
             )
-    markers = read_columns(motion_dir / "markers.parquet")
-    if markers is not None and len(markers["frame"]):
-        keys = sorted({(str(e or ""), str(m)) for e, m in zip(markers["entity_id"],
-                                                              markers["marker"], strict=True)})
-        where = {k: i for i, k in enumerate(keys)}
+    markers_file = motion_dir / "markers.parquet"
+    markers = pq.read_table(markers_file) if markers_file.exists() else None
+    if markers is not None and markers.num_rows:
+        entities, entity_codes = _codes(markers["entity_id"])
+        labels, label_codes = _codes(markers["marker"])
+        pairs, column = np.unique(entity_codes * len(labels) + label_codes, return_inverse=True)
+        keys = [(entities[k // len(labels)], labels[k % len(labels)]) for k in pairs.tolist()]
         grid = np.full((int(n), len(keys), 3), np.nan)
-        column = [where[(str(e or ""), str(m))] for e, m in zip(markers["entity_id"],
-                                                                markers["marker"], strict=True)]
-        grid[markers["frame"], column] = np.stack([markers[f"{a}_m"] for a in "xyz"], axis=1)
+        grid[markers["frame"].to_numpy(), column.reshape(-1)] = np.stack(
+            [markers[f"{a}_m"].to_numpy() for a in "xyz"], axis=1)
         payload["markers"] = {
             "labels": [f"{e}:{m}" if e else m for e, m in keys],
             "xyz_mm": _mm(grid[picks]),

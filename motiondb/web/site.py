@@ -27,6 +27,7 @@ from typing import Any, TypeVar
 import duckdb
 import jinja2
 import numpy as np
+import pandas as pd
 from markupsafe import Markup, escape
 
 from motiondb.body.model import DEFAULT_MODEL
@@ -246,13 +247,22 @@ def human_bytes(count: int | None) -> str:
     return f"{value:.1f} GB"
 
 
+def _groups(values: np.ndarray) -> tuple[np.ndarray, dict[str, int]]:
+    """Each row's group number and the number of each group by its text (hashing, not a
+    Python comparison per row)."""
+    codes, distinct = pd.factorize(values)
+    return codes, {str(v): k for k, v in enumerate(distinct.tolist())}
+
+
 def _by_time(columns: Mapping[str, np.ndarray], group: str | None) -> dict[str, dict]:
     """Split columns by a group column (or one group ''), each sorted by time."""
-    keys = [""] if group is None else sorted({str(v) for v in columns[group].tolist()})
+    if group is None:
+        codes, numbers = np.zeros(len(columns["time_s"]), dtype=np.int64), {"": 0}
+    else:
+        codes, numbers = _groups(columns[group])
     out = {}
-    for key in keys:
-        rows = np.ones(len(columns["time_s"]), bool) if group is None else (
-            columns[group].astype(str) == key)
+    for key in sorted(numbers):
+        rows = codes == numbers[key]
         order = np.argsort(columns["time_s"][rows], kind="stable")
         out[key] = {k: v[rows][order] for k, v in columns.items()}
     return out
@@ -264,10 +274,11 @@ def _long_chart(
 ) -> str | None:
     """Chart of a long table (one row per time and name) for the selected names."""
     series, x = [], None
+    codes, numbers = _groups(columns[name_col])
     for name in names:
-        rows = columns[name_col] == name
-        if not rows.any():
+        if name not in numbers:
             continue
+        rows = codes == numbers[name]
         order = np.argsort(columns["time_s"][rows], kind="stable")
         x = columns["time_s"][rows][order]
         series.append(Series(name, columns[value_col][rows][order] * factor))

@@ -410,7 +410,14 @@ def _source_findings(gate: Gate, name: str, label: str, path: Path,
     columns = pq.read_schema(path).names
     wanted = [c for c in ("motion_id", "path", "video", "kind", "visibility",
                           "data_visibility", "sha256") if c in columns]
-    table = pq.read_table(path, columns=wanted)
+    if name in FRAME_DATA and "motion_id" in columns:  # only its motions matter: row groups
+        parquet, shown = pq.ParquetFile(path), set()
+        for group in range(parquet.num_row_groups):
+            ids = parquet.read_row_group(group, columns=["motion_id"])["motion_id"]
+            shown.update(pc.unique(ids).to_pylist())
+        table = pa.table({"motion_id": pa.array(sorted(shown), pa.string())})
+    else:
+        table = pq.read_table(path, columns=wanted)
     findings = visibility_findings({name: table, **motions}, where, {name: label})
     if name in ("files", "videos") and "sha256" in table.column_names:
         for row in table.to_pylist():

@@ -107,6 +107,7 @@ trap - EXIT
 # --- figures and the comparison
 "$VENV/bin/python" - "$OUT" <<'EOF'
 import filecmp
+import json
 import re
 import sys
 from pathlib import Path
@@ -121,10 +122,27 @@ for name in ("slurm", "local"):
 jobs = (out / "cluster" / "jobs.log").read_text().splitlines()
 print(f"SLURM jobs of the workflow: {sum('Name=hostname ' not in job for job in jobs)}")
 skip = {"logs", "benchmarks", ".motiondb.lock"}
+# The incremental builds' own state names local paths and times: not compared.
+local_state = {Path("reports/privacy.state.json"), Path("site.state.json")}
+
+
+def reuse_record(path: Path) -> object:
+    """A batch record or key file without what names the run's own raw files: the
+    fingerprints (raw files by size and modification time) and the manifests' checksums."""
+    def strip(value: object) -> object:
+        if isinstance(value, dict):
+            return {k: strip(v) for k, v in value.items()
+                    if k not in ("fingerprint", "manifest.json")}
+        return [strip(v) for v in value] if isinstance(value, list) else value
+    return strip(json.loads(path.read_text()))
+
+
+
 local, slurm = out / "local", out / "slurm"
 files = {p.relative_to(local) for p in local.rglob("*") if not p.is_dir()}
 files |= {p.relative_to(slurm) for p in slurm.rglob("*") if not p.is_dir()}
-files = sorted(f for f in files if f.parts[0] not in skip and f.name != ".motiondb.lock")
+files = sorted(f for f in files if f.parts[0] not in skip and f.name != ".motiondb.lock"
+               and f not in local_state)
 differ = []
 for f in files:
     a, b = local / f, slurm / f
@@ -134,12 +152,15 @@ for f in files:
         same = contents(a) == contents(b)
     elif f.name == "manifest.json":  # internal: names the raw files, in <results>/sample here
         same = a.read_text().replace(str(local), "") == b.read_text().replace(str(slurm), "")
+    elif f.suffix == ".key" or (f.parts[0] == "batches" and f.suffix == ".json"):
+        same = reuse_record(a) == reuse_record(b)
     else:
         same = filecmp.cmp(a, b, shallow=False)
     if not same:
         differ.append(f)
 print(f"compared {len(files)} files (index by contents, manifests but for the results folder "
-      "they name; logs and benchmarks left out): "
+      "they name, batch records and key files but for fingerprints and manifest checksums; "
+      "logs, benchmarks and the incremental builds' state left out): "
       f"{len(differ)} differ")
 for f in differ:
     print(f"  differs: {f}")

@@ -4,6 +4,7 @@
 rule analysis:
     input:
         reconstruct=stage_record("reconstruct"),
+        sample=sample_folder,
         model=MODEL,
     output:
         LAYOUT.batch_record("analysis", "{batch}"),

@@ -80,6 +80,13 @@ def _batches_of(ids):
     return batches(ids, OPTIONS.batches)
 
 
+def sample_folder(wildcards):
+    """The sample's folder when the workflow generates it: a job whose parameters list motions
+    reads the checkpoint, so it names the checkpoint's output as an input (on a cluster its
+    job plans without the checkpoint's job)."""
+    return [str(LAYOUT.sample)] if SAMPLE else []
+
+
 def batch_ids():
     """The planned batches, sorted."""
     return list(_batches())

@@ -6,6 +6,7 @@
 rule ingest:
     input:
         unpack(batch_raw_inputs),
+        sample=sample_folder,
         schemas=SCHEMAS,
         marker_sets=MARKER_SETS,
         taxonomy=TAXONOMY,

@@ -4,6 +4,7 @@
 rule reconstruct:
     input:
         ingest=stage_record("ingest"),
+        sample=sample_folder,
         model=MODEL,
         marker_sets=MARKER_SETS,
     output:

@@ -6,6 +6,7 @@
 rule table_parts:
     input:
         **{stage: stage_record(stage) for stage in STAGES},
+        sample=sample_folder,
     output:
         **{name: LAYOUT.table_part(name, "{batch}") for name in PARTITIONED},
         record=LAYOUT.batch_record("tables", "{batch}"),
@@ -24,6 +25,7 @@ rule table_parts:
 rule tables:
     input:
         metadata=metadata_files,
+        sample=sample_folder,
         **{stage: stage_records(stage) for stage in STAGES},
         part_records=stage_records("tables"),
         fit_summary=part_files("fit_summary"),

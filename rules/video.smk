@@ -5,6 +5,7 @@
 rule video:
     input:
         ingest=stage_record("ingest"),
+        sample=sample_folder,
     output:
         LAYOUT.batch_record("video", "{batch}"),
     params:

@@ -208,3 +208,20 @@ def test_a_public_c3d_naming_a_subject_fails_its_motion(tmp_path: Path) -> None:
     assert {w["path"] for w in result.manifest.withheld} == {
         "raw/motions/walk_00000/walk_00000_cam1.mp4"}
     assert np.all([t.num_rows == 0 for t in result.tables.values()])
+
+
+def test_frame_data_of_hidden_motions_found_in_any_row_group(tmp_path: Path) -> None:
+    """A part is read a row group at a time: a hidden motion in its last group is found, once,
+    though it spans two groups."""
+    folder = tmp_path / "tables"
+    (folder / "com").mkdir(parents=True)
+    pq.write_table(pa.table({"motion_id": ["m1", "m2"], "data_visibility": ["public", "internal"]}),
+                   folder / "motions.parquet")
+    part = folder / "com" / "b0.parquet"
+    with pq.ParquetWriter(part, pa.schema([("motion_id", pa.string())])) as writer:
+        for ids in (["m1"] * 3, ["m1", "m2"], ["m2"] * 2):
+            writer.write_table(pa.table({"motion_id": ids}))
+    assert pq.ParquetFile(part).num_row_groups == 3
+    paths = privacy.table_files(folder, [folder / "motions.parquet", part])
+    (finding,) = privacy.check_tables(Gate([]), paths)
+    assert str(finding).startswith("tables/com/b0.parquet: motion_id=m2: holds frame data")

@@ -166,3 +166,20 @@ def test_reconstruction_tables_and_mmm_files(workflow_results: Path) -> None:
     root = root[root.motion_id == "pour_cup"]
     assert subject.root_position_m[:, 2] == pytest.approx(root.z_m.to_numpy())
     assert subject.height_m == pytest.approx(1.78) and len(subject.joint_names) == 98
+
+
+def test_batch_jobs_name_the_sample_checkpoint_as_an_input(workflow_results: Path) -> None:
+    """A batch job's parameters list its motions, which reads the sample checkpoint: its inputs
+    name the checkpoint's folder, else a cluster job (planning without the checkpoint's job)
+    fails before its first rule (seen on SLURM, bench/slurm.sh)."""
+    run = snakemake("--dry-run", "--forcerun", *sorted(BATCH_RULES), "--config",
+                    f"results={workflow_results}")
+    assert run.returncode == 0, run.stderr[-2000:]
+    blocks = re.split(r"\n(?=(?:local)?rule \w+:)", run.stdout + run.stderr)
+    jobs = [b for b in blocks if re.match(r"(?:local)?rule (\w+):", b)
+            and re.match(r"(?:local)?rule (\w+):", b).group(1) in BATCH_RULES]
+    assert len(jobs) == len(BATCH_RULES) * len(
+        list((workflow_results / "batches" / "ingest").glob("*.json")))
+    for block in jobs:
+        inputs = re.search(r"input: (.*)", block).group(1).split(", ")
+        assert str(workflow_results / "sample") in inputs, block[:300]

@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db.tables import TABLES
 from motiondb.errors import InputError, MotionDBError
-from motiondb.files import write_atomic
+from motiondb.files import sha256, write_atomic
 from motiondb.raw.documents import read_yaml
 
 MIN_TEXT_LENGTH = 3
@@ -431,11 +431,35 @@ def _source_findings(gate: Gate, name: str, label: str, path: Path,
     return findings
 
 
-def _file_key(path: Path, context: str) -> str:
-    """What a table file's check depends on: the file (path, size, modification time) and the
-    ``context`` (the gate and the motions' visibility)."""
+def _file_state(path: Path, context: str, digest: str | None = None) -> dict:
+    """What a table file's check depends on: the file (size, modification time; its SHA-256
+    when known) and the ``context`` (the gate and the motions' visibility)."""
     info = path.stat()
-    return f"{path.resolve()}|{info.st_size}|{info.st_mtime_ns}|{context}"
+    return {"size": info.st_size, "mtime_ns": info.st_mtime_ns, "sha256": digest,
+            "context": context}
+
+
+def _read_state(state: Path | None) -> dict[str, dict]:
+    """Resolved path -> state of the files an earlier check found clean (empty when there is
+    no readable state: every file is checked)."""
+    if state is None or not state.is_file():
+        return {}
+    try:
+        document = json.loads(state.read_text(encoding="utf-8"))
+        return document["clean"] if document.get("format") == 2 else {}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+def _still_clean(path: Path, before: dict | None, now: dict) -> bool:
+    """Whether a file found clean before is still: same context and size, and the same
+    modification time or, when it was rewritten, the same bytes."""
+    if before is None or before.get("context") != now["context"] or (
+            before.get("size") != now["size"]):
+        return False
+    if before.get("mtime_ns") == now["mtime_ns"]:
+        return True
+    return before.get("sha256") is not None and before["sha256"] == sha256(path)
 
 
 def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
@@ -446,9 +470,10 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
     a row group at a time, and the motions' visibility.
 
     With a ``state`` file, files found clean by an earlier check under the same gate and the
-    same visibility of every motion, unchanged since (path, size, modification time), are not
-    read again, and the state is rewritten with the files found clean now: a rerun after one
-    motion changed reads that motion's parts and the tables made from metadata only."""
+    same visibility of every motion are not checked again when they are unchanged: the same
+    size and modification time, or (a file written again, e.g. a batch's part after a tag
+    edit) the same SHA-256; the state is rewritten with the files found clean now. A rerun
+    after one motion changed reads only what changed."""
     findings = []
     paths = {name: [files] if isinstance(files, (str, Path)) else files
              for name, files in paths.items()}
@@ -459,29 +484,26 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
             for p in paths["motions"])}
     context = hashlib.sha256(repr((gate.identity(), sorted(
         motions["motions"].to_pylist(), key=repr) if motions else None)).encode()).hexdigest()
-    clean_before: set[str] = set()
-    if state is not None and state.is_file():
-        try:
-            clean_before = set(json.loads(state.read_text(encoding="utf-8"))["clean"])
-        except (ValueError, KeyError, TypeError):
-            clean_before = set()  # an unreadable state: every file is checked
-    clean_now = []
+    clean_before = _read_state(state)
+    clean_now = {}
     for name, files in sorted(paths.items()):
         for path in files:
             path = Path(path)
-            key = _file_key(path, context)
-            if key in clean_before:
-                clean_now.append(key)
+            key, now = str(path.resolve()), _file_state(path, context)
+            before = clean_before.get(key)
+            if _still_clean(path, before, now):
+                clean_now[key] = {**now, "sha256": before["sha256"]}
                 continue
-            before = len(findings)
+            count = len(findings)
             label = name if len(files) == 1 and path.stem == name else f"{name}/{path.stem}"
             findings += gate.check_file(f"{where}/{label}.parquet", path)
             if name in (*MOTION_METADATA, *FRAME_DATA):
                 findings += _source_findings(gate, name, label, path, motions, where)
-            if len(findings) == before:
-                clean_now.append(key)
+            if len(findings) == count and state is not None:
+                clean_now[key] = _file_state(path, context, sha256(path))
     if state is not None:
-        write_atomic(state, json.dumps({"format": 1, "clean": sorted(clean_now)}, indent=0))
+        write_atomic(state, json.dumps({"format": 2, "clean": clean_now}, indent=0,
+                                       sort_keys=True))
     return findings
 
 

@@ -4,6 +4,7 @@ output, is found and named by table, column, row and subject, never shown."""
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 
 import duckdb
@@ -140,6 +141,17 @@ def test_unchanged_clean_files_are_not_read_again(gate: Gate, tmp_path: Path,
     assert privacy.check_tables(gate, paths, state=state) == [] and len(read) == 3
     read.clear()
     assert privacy.check_tables(gate, paths, state=state) == [] and read == []
+    part = folder / "markers" / "b0.parquet"
+    content, before = part.read_bytes(), part.stat().st_mtime_ns
+    part.unlink()
+    part.write_bytes(content)  # written again (a batch's part after a tag edit): same bytes
+    os.utime(part, ns=(before + 10**9, before + 10**9))
+    assert privacy.check_tables(gate, paths, state=state) == [] and read == []
+    part.write_bytes(content.replace(b"clean", b"CLEAN"))  # same size, other bytes
+    os.utime(part, ns=(before + 2 * 10**9, before + 2 * 10**9))
+    assert privacy.check_tables(gate, paths, state=state) == []
+    assert read == ["tables/markers/b0.parquet"]
+    read.clear()
     pq.write_table(pa.table({"motion_id": ["m2"], "note": ["walk of Łukasz Öztürk-Élan"]}),
                    folder / "markers" / "b1.parquet")
     (finding,) = privacy.check_tables(gate, paths, state=state)

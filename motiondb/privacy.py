@@ -217,6 +217,11 @@ class Gate:
         as UTF-8 when ``where`` names a text file (by suffix), else byte by byte as Latin-1
         (the text of C3D parameters; UTF-8 text in binary files is found in the letter cases
         of :func:`_spellings`)."""
+        return self._scan_stream(where, handle, scan_text)[0]
+
+    def _scan_stream(self, where: str, handle: io.BufferedIOBase,
+                     scan_text: bool) -> tuple[list[Finding], str]:
+        """:meth:`check_stream`'s findings and the stream's SHA-256."""
         digest = hashlib.sha256()
         hits: dict[int, PrivateValue] = {}
         tail = b""
@@ -240,15 +245,19 @@ class Gate:
         withheld = self.withheld.get(digest.hexdigest())
         if withheld:
             findings.append(Finding(where, None, f"is a copy of {withheld}"))
-        return findings
+        return findings, digest.hexdigest()
 
     def check_file(self, where: str, path: str | Path) -> list[Finding]:
         """Findings in a file: Parquet tables and DuckDB databases by their contents (and
         their digest), any other file by its bytes."""
+        return self.inspect_file(where, path)[0]
+
+    def inspect_file(self, where: str, path: str | Path) -> tuple[list[Finding], str]:
+        """:meth:`check_file`'s findings and the file's SHA-256 (read once for both)."""
         path = Path(path)
         structured = path.suffix in (".parquet", ".duckdb")  # their text is read as values
         with open(path, "rb") as handle:
-            findings = self.check_stream(where, handle, scan_text=not structured)
+            findings, digest = self._scan_stream(where, handle, scan_text=not structured)
         if path.suffix == ".parquet":  # row group by row group: memory of one group
             parquet = pq.ParquetFile(path)
             findings += self.check_table(where, parquet.schema_arrow.empty_table())
@@ -256,7 +265,7 @@ class Gate:
                 findings += self.check_table(where, parquet.read_row_group(group), names=False)
         elif path.suffix == ".duckdb":
             findings += self.check_duckdb(where, path)
-        return findings
+        return findings, digest
 
     # --- tables -------------------------------------------------------------------------
 
@@ -494,13 +503,13 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
             if _still_clean(path, before, now):
                 clean_now[key] = {**now, "sha256": before["sha256"]}
                 continue
-            count = len(findings)
             label = name if len(files) == 1 and path.stem == name else f"{name}/{path.stem}"
-            findings += gate.check_file(f"{where}/{label}.parquet", path)
+            found, digest = gate.inspect_file(f"{where}/{label}.parquet", path)
             if name in (*MOTION_METADATA, *FRAME_DATA):
-                findings += _source_findings(gate, name, label, path, motions, where)
-            if len(findings) == count and state is not None:
-                clean_now[key] = _file_state(path, context, sha256(path))
+                found += _source_findings(gate, name, label, path, motions, where)
+            if not found and state is not None:
+                clean_now[key] = _file_state(path, context, digest)
+            findings += found
     if state is not None:
         write_atomic(state, json.dumps({"format": 2, "clean": clean_now}, indent=0,
                                        sort_keys=True))

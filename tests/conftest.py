@@ -52,27 +52,6 @@ def _session_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
 
-# Runs the workflow in its own process group, writes its exit status atomically when it ends,
-# and stops it when the pytest process that started the session (argv[1]) is gone.
-_WATCHDOG = """
-import os, signal, subprocess, sys, time
-session, status, log, command = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4:]
-with open(log, "w") as output:
-    run = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
-                           start_new_session=True)
-while run.poll() is None:
-    try:
-        os.kill(session, 0)
-    except ProcessLookupError:
-        os.killpg(run.pid, signal.SIGKILL)
-        sys.exit(1)
-    time.sleep(0.5)
-with open(status + ".part", "w") as handle:
-    handle.write(str(run.returncode))
-os.replace(status + ".part", status)
-"""
-
-
 @pytest.fixture(scope="session", autouse=True)
 def _start_workflow(request: pytest.FixtureRequest,
                     tmp_path_factory: pytest.TempPathFactory) -> None:
@@ -87,7 +66,7 @@ def _start_workflow(request: pytest.FixtureRequest,
         return
     session = os.getppid() if os.environ.get("PYTEST_XDIST_WORKER") else os.getpid()
     command = [*_snakemake_command(), "--config", f"results={folder / 'workflow'}"]
-    subprocess.Popen([sys.executable, "-c", _WATCHDOG, str(session),
+    subprocess.Popen([sys.executable, str(Path(__file__).with_name("watchdog.py")), str(session),
                       str(folder / "workflow.status"), str(folder / "workflow.log"), *command],
                      cwd=PROJECT_ROOT, start_new_session=True)
 
@@ -96,32 +75,34 @@ def _start_workflow(request: pytest.FixtureRequest,
 def workflow_results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Results folder of the default workflow (the bundled sample), run once per session."""
     folder = _session_folder(tmp_path_factory)
-    status = folder / "workflow.status"
+    status, deadline = folder / "workflow.status", time.monotonic() + 3600.0
     while not status.is_file():
+        assert time.monotonic() < deadline, (folder / "workflow.log").read_text()[-6000:]
         time.sleep(0.5)
     assert status.read_text() == "0", (folder / "workflow.log").read_text()[-6000:]
     return folder / "workflow"
 
 
-_EDITING: list[int] = []  # set while this process holds the checkout's files exclusively
+_editing = False  # this process holds the checkout's files exclusively
 
 
 @contextmanager
 def project_files(mode: int = fcntl.LOCK_SH) -> Iterator[None]:
     """Hold the checkout's files while a workflow reads them (shared) or while a test edits one
     (``fcntl.LOCK_EX``), across the processes of the test session (pytest-xdist's workers)."""
-    if _EDITING:  # this process edits them: its own workflow runs read the edit
+    global _editing
+    if _editing:  # this process edits them: its own workflow runs read the edit
         yield
         return
     lock = PROJECT_ROOT / ".snakemake" / "tests.lock"
     lock.parent.mkdir(exist_ok=True)
     with open(lock, "a") as handle:
         fcntl.flock(handle, mode)
-        _EDITING.extend([1] if mode == fcntl.LOCK_EX else [])
+        _editing = mode == fcntl.LOCK_EX
         try:
             yield
         finally:
-            _EDITING.clear()
+            _editing = False
 
 
 @pytest.fixture(scope="session")

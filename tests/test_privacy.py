@@ -130,13 +130,13 @@ def test_unchanged_clean_files_are_not_read_again(gate: Gate, tmp_path: Path,
                        folder / "markers" / f"{part}.parquet")
     paths = privacy.table_files(folder, sorted(folder.rglob("*.parquet")))
     read: list[str] = []
-    check_file = Gate.check_file
+    inspect_file = Gate.inspect_file
 
-    def counted(self: Gate, where: str, path: Path) -> list:
+    def counted(self: Gate, where: str, path: Path) -> tuple[list, str]:
         read.append(where)
-        return check_file(self, where, path)
+        return inspect_file(self, where, path)
 
-    monkeypatch.setattr(Gate, "check_file", counted)
+    monkeypatch.setattr(Gate, "inspect_file", counted)
     state = tmp_path / "privacy.state.json"
     assert privacy.check_tables(gate, paths, state=state) == [] and len(read) == 3
     read.clear()

@@ -305,9 +305,9 @@ def _format_mm(value_m: float) -> str:
     """Millimetres whose exact decimal / 1000 rounds to ``value_m``: the shortest decimal of
     ``value_m`` with its point moved three places (as text; exponent forms through Decimal)."""
     text = repr(float(value_m))
-    if "e" in text or not math.isfinite(value_m):
-        if not math.isfinite(value_m):
-            return text
+    if not math.isfinite(value_m):
+        return text
+    if "e" in text:
         mm = Decimal(text).scaleb(3)
         if mm.is_zero():
             return "-0" if mm.is_signed() else "0"

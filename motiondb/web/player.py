@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -41,15 +42,16 @@ def _mm(values: np.ndarray) -> list:
     return out.tolist()
 
 
-def _codes(column: pa.ChunkedArray) -> tuple[list[str], np.ndarray]:
-    """The distinct texts of a string column in sorted order and each row's index into them
-    (nulls as the empty text)."""
-    encoded = pc.dictionary_encode(pc.fill_null(column, "").combine_chunks())
-    texts = encoded.dictionary.to_pylist()
-    order = sorted(range(len(texts)), key=texts.__getitem__)
-    rank = np.empty(len(order), dtype=np.int64)
-    rank[order] = np.arange(len(order))
-    return [texts[i] for i in order], rank[encoded.indices.to_numpy(zero_copy_only=False)]
+def categories(values: np.ndarray) -> tuple[list, np.ndarray]:
+    """The distinct values of a column in sorted order and each row's index into them
+    (hashing: no Python comparison per row; a missing value gets -1)."""
+    codes, distinct = pd.factorize(values, sort=True)
+    return distinct.tolist(), codes
+
+
+def _text_codes(column: pa.ChunkedArray) -> tuple[list[str], np.ndarray]:
+    """:func:`categories` of a string column, nulls as the empty text."""
+    return categories(pc.fill_null(column, "").to_numpy(zero_copy_only=False))
 
 
 _MODELS: dict[tuple, tuple[Kinematics, pin.Data]] = {}
@@ -152,7 +154,7 @@ def player_payload(
             if len(per_root["frame"]) != n:
                 continue
             rows = angles.filter(pa.array(angle_subjects == subject_id))
-            joints, codes = _codes(rows["joint"])
+            joints, codes = _text_codes(rows["joint"])
             grid = np.full((len(joints), int(n)), np.nan)
             grid[codes, rows["frame"].to_numpy()] = rows["angle_rad"].to_numpy()
             kin, data = subject_kinematics(subject_sizes[subject_id], calibration, subject_id)
@@ -165,8 +167,8 @@ def player_payload(
     markers_file = motion_dir / "markers.parquet"
     markers = pq.read_table(markers_file) if markers_file.exists() else None
     if markers is not None and markers.num_rows:
-        entities, entity_codes = _codes(markers["entity_id"])
-        labels, label_codes = _codes(markers["marker"])
+        entities, entity_codes = _text_codes(markers["entity_id"])
+        labels, label_codes = _text_codes(markers["marker"])
         pairs, column = np.unique(entity_codes * len(labels) + label_codes, return_inverse=True)
         keys = [(entities[k // len(labels)], labels[k % len(labels)]) for k in pairs.tolist()]
         grid = np.full((int(n), len(keys), 3), np.nan)

@@ -27,7 +27,6 @@ from typing import Any, TypeVar
 import duckdb
 import jinja2
 import numpy as np
-import pandas as pd
 from markupsafe import Markup, escape
 
 from motiondb.body.model import DEFAULT_MODEL
@@ -42,7 +41,7 @@ from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
 from motiondb.web.examples import run_sql_examples
-from motiondb.web.player import player_payload, read_columns
+from motiondb.web.player import categories, player_payload, read_columns
 from motiondb.web.plots import Series, line_chart
 from motiondb.web.records import (
     dataset_info,
@@ -248,10 +247,9 @@ def human_bytes(count: int | None) -> str:
 
 
 def _groups(values: np.ndarray) -> tuple[np.ndarray, dict[str, int]]:
-    """Each row's group number and the number of each group by its text (hashing, not a
-    Python comparison per row)."""
-    codes, distinct = pd.factorize(values)
-    return codes, {str(v): k for k, v in enumerate(distinct.tolist())}
+    """Each row's group number and the number of each group by its text."""
+    distinct, codes = categories(values)
+    return codes, {str(v): k for k, v in enumerate(distinct)}
 
 
 def _by_time(columns: Mapping[str, np.ndarray], group: str | None) -> dict[str, dict]:

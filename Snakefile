@@ -18,6 +18,7 @@ validate(config, schema="config/schemas/config.yaml", set_default=False)
 include: "rules/common.smk"
 include: "rules/model.smk"
 include: "rules/sample.smk"
+include: "rules/describe.smk"
 include: "rules/ingest.smk"
 include: "rules/reconstruct.smk"
 include: "rules/video.smk"

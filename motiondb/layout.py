@@ -12,6 +12,8 @@ once. A results folder holds::
     motions/<id>/video/              anonymised web videos, posters, thumbnails
     motions/<id>/<stage>.key         what the motion's stage last ran on (motiondb.jobs.batches)
     batches/<stage>/<batch>.json     a batch job's record: its motions' statuses and outputs
+    batches/describe/<batch>.json    a batch's descriptions (tags, comment; motiondb.jobs.describe)
+    batches/capture/<batch>.json     what its motion.yaml files say about the capture (planning)
     tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
     tables/<table>/<batch>.parquet   the partitioned tables (PER_MOTION_TABLES), a file per batch
     reports/                         run.json, failures.csv, privacy.json
@@ -34,6 +36,13 @@ from pathlib import Path, PurePosixPath
 
 STAGES = ("ingest", "reconstruct", "analysis", "video")
 """The per-motion stages, in the order their data flows."""
+
+DESCRIBE = "describe"
+"""The motions' descriptions (tags, comment; motiondb.jobs.describe): a batch job beside the
+stages, whose record only the dataset tables read."""
+
+MOTION_STAGES = (STAGES[0], DESCRIBE, *STAGES[1:])
+"""A motion's steps as the motion_stages table and the site list them."""
 
 PER_MOTION_TABLES: dict[str, str] = {
     "markers": "ingest",
@@ -166,6 +175,11 @@ class Layout:
     def batch_record(self, stage: str, batch: str) -> Path:
         """The record of a batch job of a per-motion stage (motiondb.jobs.batches)."""
         return self.root / "batches" / stage / f"{batch}.json"
+
+    def batch_captures(self, batch: str) -> Path:
+        """What the batch's motion.yaml files say about the capture, as planning read it
+        (motiondb.jobs.ingest.update_captures)."""
+        return self.root / "batches" / "capture" / f"{batch}.json"
 
     def table(self, name: str) -> Path:
         """A dataset table's file, or for a partitioned table its folder of parts."""

@@ -26,7 +26,7 @@ from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.layout import raw_motion_file
 
-MANIFEST_FORMAT = 1
+MANIFEST_FORMAT = 2
 
 Vector = tuple[float, float, float]
 
@@ -122,8 +122,6 @@ class Manifest:
     date: str | None = None
     institution: str | None = None
     project: str | None = None
-    comment: str | None = None
-    tags: tuple[str, ...] = ()
     subjects: tuple[SubjectEntry, ...] = ()
     objects: tuple[ObjectEntry, ...] = ()
     files: tuple[FileEntry, ...] = ()
@@ -157,9 +155,10 @@ class Manifest:
 
     def capture_digest(self) -> str:
         """SHA-256 of what the manifest says about the capture (files and their checksums,
-        subjects, objects, frames), not of its description (:data:`DESCRIPTIVE`): what the
-        stages after ingestion depend on, so that editing a motion's tags or comment redoes
-        no reconstruction."""
+        subjects, objects, frames), not of where and when it was made (:data:`DESCRIPTIVE`):
+        what the stages after ingestion depend on, so that correcting a motion's project
+        redoes no reconstruction. (Its tags and comment are not in the manifest at all:
+        motiondb.raw.description.)"""
         doc = {k: v for k, v in asdict(self).items() if k not in DESCRIPTIVE}
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode("utf-8")).hexdigest()
 
@@ -178,9 +177,9 @@ def _document(text: str, where: str | Path) -> dict:
     return doc
 
 
-DESCRIPTIVE = ("date", "institution", "project", "comment", "tags", "warnings", "raw_root")
-"""Manifest fields that describe a motion (and where its raw folder is on this machine); no
-stage after ingestion reads them."""
+DESCRIPTIVE = ("date", "institution", "project", "warnings", "raw_root")
+"""Manifest fields that say where and when a motion was made (and where its raw folder is on
+this machine); no stage after ingestion computes on them."""
 
 
 def read_manifest(path: str | Path) -> Manifest:

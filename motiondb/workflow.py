@@ -145,6 +145,12 @@ def share_workdir(workdir: str | Path = ".snakemake") -> tuple[int, list[str]]:
     return fd, removed
 
 
+def unwritable(results: str | Path, exc: OSError) -> MotionDBError:
+    """The error of a run whose results folder cannot be written."""
+    return MotionDBError(f"{results}: cannot write the results folder ({exc.strerror}); give "
+                         "the run a writable folder with --config results=...")
+
+
 def hold_results(results: str | Path, workdir: str | Path) -> int:
     """Hold ``<results>/.motiondb.lock`` exclusively for the life of this process (returns the
     descriptor); MotionDBError naming the other run when one holds it."""
@@ -154,8 +160,7 @@ def hold_results(results: str | Path, workdir: str | Path) -> int:
         folder.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as exc:
-        raise MotionDBError(f"{folder}: cannot write the results folder ({exc.strerror}); "
-                            "give the run a writable folder with --config results=...") from None
+        raise unwritable(folder, exc) from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:

@@ -6,8 +6,8 @@ from functools import cache
 
 from motiondb.body.model import DEFAULT_MODEL
 from motiondb.jobs.batches import batches
-from motiondb.jobs.ingest import raw_inputs
-from motiondb.layout import FILE_TABLES, PARTITIONED, STAGES, Layout
+from motiondb.jobs.ingest import raw_inputs, update_captures
+from motiondb.layout import DESCRIBE, FILE_TABLES, PARTITIONED, STAGES, Layout
 from motiondb.options import from_config
 from motiondb.raw.loader import validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
@@ -15,7 +15,7 @@ from motiondb.raw.messages import problems_report
 from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
 from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
-from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir
+from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir, unwritable
 
 
 wildcard_constraints:
@@ -99,10 +99,29 @@ def batch_motions(wildcards):
 
 def batch_raw_inputs(wildcards):
     """Raw files the ingestion of a batch reads (motiondb.jobs.ingest.raw_inputs of each of its
-    motions, and dataset.yaml). Later stages read what ingestion found in its manifests."""
-    files = {str(path) for m in batch_motions(wildcards)
-             for path in raw_inputs(RAW, m, _planned(m))}
-    return {"dataset": raw("dataset.yaml"), "files": sorted(files)}
+    motions, and dataset.yaml). Its motion.yaml files are ancient: an edit reruns ingestion
+    when it changes what they say about the capture, which the batch's capture file holds
+    (written while planning when that changed: motiondb.jobs.ingest.update_captures), not when
+    it changes only the description. Later stages read what ingestion found in its manifests."""
+    motions = batch_motions(wildcards)
+    files = {str(path) for m in motions for path in raw_inputs(RAW, m, _planned(m))[1:]}
+    capture = LAYOUT.batch_captures(wildcards.batch)
+    try:
+        update_captures(capture, {m: _planned(m).capture for m in motions})
+    except OSError as exc:
+        raise unwritable(LAYOUT.root, exc) from None
+    return {"dataset": raw("dataset.yaml"), "capture": str(capture),
+            "motion_files": ancient([raw("motions", m, "motion.yaml") for m in motions]),
+            "files": sorted(files)}
+
+
+def batch_motion_files(wildcards):
+    """The motion.yaml files of the batch and the subject files they name (the description's
+    inputs: tags, comment and the private values it is checked for)."""
+    motions = batch_motions(wildcards)
+    subjects = {str(p) for m in motions for p in _planned(m).definitions
+                if p.parent.name == "subjects"}
+    return [raw("motions", m, "motion.yaml") for m in motions] + sorted(subjects)
 
 
 def stage_record(stage):
@@ -143,6 +162,7 @@ def all_outputs(wildcards):
         LAYOUT.index,
         LAYOUT.site / "index.html",
         *[LAYOUT.batch_record(stage, b) for stage in STAGES for b in batch_ids()],
+        *[LAYOUT.batch_record(DESCRIBE, b) for b in batch_ids()],
     ]
 
 

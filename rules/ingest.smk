@@ -1,6 +1,7 @@
-# Per batch of motions: validate each motion's metadata, read its C3D file and videos, write its
-# manifest and per-motion tables of the capture. The one per-motion stage that reads the raw
-# dataset. Output: the batch record (motiondb.jobs.batches); the motions' files are listed there.
+# Per batch of motions: validate each motion's capture metadata, read its C3D file and videos,
+# write its manifest and per-motion tables of the capture. The one per-motion stage that reads
+# the raw dataset. Output: the batch record (motiondb.jobs.batches); the motions' files are
+# listed there. The motions' descriptions (tags, comment) are the describe rule's.
 
 
 rule ingest:
@@ -9,7 +10,6 @@ rule ingest:
         sample=sample_folder,
         schemas=SCHEMAS,
         marker_sets=MARKER_SETS,
-        taxonomy=TAXONOMY,
     output:
         LAYOUT.batch_record("ingest", "{batch}"),
     params:

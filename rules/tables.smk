@@ -27,6 +27,7 @@ rule tables:
         metadata=metadata_files,
         sample=sample_folder,
         **{stage: stage_records(stage) for stage in STAGES},
+        descriptions=stage_records(DESCRIBE),
         part_records=stage_records("tables"),
         fit_summary=part_files("fit_summary"),
         schemas=SCHEMAS,

@@ -7,13 +7,10 @@ from _helpers import configure_logging
 from motiondb.jobs.batches import digest_files, write_record
 from motiondb.jobs.ingest import STAGE, IngestJob
 from motiondb.layout import Layout
-from motiondb.taxonomy import load_tree
 
 log = configure_logging(snakemake)  # noqa: F821
 inputs, params = snakemake.input, snakemake.params  # noqa: F821
 job = IngestJob(Path(params.raw), Layout(snakemake.config["results"]),  # noqa: F821
-                load_tree(inputs.taxonomy),
-                digest_files([*inputs.schemas, *inputs.marker_sets, inputs.taxonomy]),
-                params.timeout_s, log)
+                digest_files([*inputs.schemas, *inputs.marker_sets]), params.timeout_s, log)
 outcome = job.batch(params.motions)
 write_record(snakemake.output[0], STAGE, snakemake.wildcards.batch, outcome.runs)  # noqa: F821

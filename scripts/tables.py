@@ -13,6 +13,7 @@ from motiondb.db import tables
 from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
 from motiondb.jobs.batches import read_records
+from motiondb.jobs.describe import read_descriptions
 from motiondb.jobs.tables import read_unreadable, remove_stale_parts
 from motiondb.layout import FILE_TABLES, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
@@ -25,6 +26,7 @@ runs = {stage: read_records(inputs[stage]) for stage in STAGES}
 fit_summary = pa.concat_tables([pq.read_table(p) for p in inputs.fit_summary]) \
     if inputs.fit_summary else tables.empty("fit_summary")
 built, failures = build_tables(params.raw, layout.root, load_dataset_info(params.raw), runs,
+                               read_descriptions(inputs.descriptions),
                                read_unreadable(inputs.part_records), fit_summary,
                                load_tree(inputs.taxonomy))
 for name, path in zip(FILE_TABLES, output.tables, strict=True):

@@ -19,7 +19,7 @@ from motiondb.layout import Layout
 from motiondb.resources import PROJECT_ROOT
 from motiondb.sample.writer import SUBJECTS, write_scale_sample
 
-FAILED = {"walk_00001": "ingest", "walk_00002": "reconstruct", "walk_00003": "ingest"}
+FAILED = {"walk_00001": "ingest", "walk_00002": "reconstruct", "walk_00003": "describe"}
 """The motions of the hostile lab that fail, and the stage they fail in."""
 
 

@@ -110,15 +110,16 @@ def test_records_round_trip(tmp_path: Path) -> None:
 
 def _manifest(**changes) -> Manifest:
     c3d = FileEntry("walk.c3d", "c3d", "public", "raw/motions/walk/walk.c3d", 1000, "ab" * 32)
-    return replace(Manifest("walk", "ok", tags=("walk",), comment="A walk.", files=(c3d,),
+    return replace(Manifest("walk", "ok", project="walking", files=(c3d,),
                             rate_hz=100.0, n_frames=200, duration_s=2.0), **changes)
 
 
-def test_editing_a_description_redoes_no_reconstruction(tmp_path: Path) -> None:
-    """Tags, comment, date and where the raw folder is do not reach the fingerprint of the
-    stages after ingestion; the capture's checksums and the options do."""
+def test_editing_where_and_when_redoes_no_reconstruction(tmp_path: Path) -> None:
+    """Date, institution, project and where the raw folder is do not reach the fingerprint of
+    the stages after ingestion; the capture's checksums and the options do. (Tags and comment
+    are not in the manifest: motiondb.raw.description.)"""
     base = _manifest()
-    same = [_manifest(tags=("run", "speed/fast"), comment="Edited.", date="2027-01-01",
+    same = [_manifest(institution="elsewhere", project="gait", date="2027-01-01",
                       raw_root="/elsewhere", warnings=("a warning",))]
     assert all(m.capture_digest() == base.capture_digest() for m in same)
     c3d = replace(base.files[0], sha256="cd" * 32)

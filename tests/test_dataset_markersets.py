@@ -20,7 +20,6 @@ from motiondb.raw.markersets import dataset_documents, known_ids, labels
 from motiondb.recon.ik import IKOptions
 from motiondb.recon.reconstruct import reconstruct_motion
 from motiondb.sample.writer import write_scale_sample
-from motiondb.taxonomy import load_tree
 
 # OpenSim's gait markers (walking2.c3d): anatomical ones at the model's landmarks (shifted
 # where the KIT set has only the lateral one), clusters near the KIT thigh and shank markers,
@@ -81,7 +80,7 @@ def _dataset(root: Path, c3d: Path, marker_set: dict, name: str = "opensim_gait"
 def _ingest(root: Path):
     found = dataset_documents(root)
     documents = {n: d for n, d in found.items() if not isinstance(d, DatasetError)}
-    return ingest_motion(root, "walk_00000", resolve_tag=load_tree().resolve,
+    return ingest_motion(root, "walk_00000",
                          marker_sets=labels(found), documents=documents,
                          object_model=lambda o: load_object(root, o),
                          subject=lambda s: load_subject(root, s))

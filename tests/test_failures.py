@@ -69,7 +69,7 @@ def test_every_failure_is_the_motions_and_the_run_finishes(lab) -> None:
                                         else "ok" for i in range(5)}
     assert motions.failed_stage.dropna().to_dict() == FAILED
     stages = _table(results, "motion_stages")
-    assert len(stages) == 5 * 4
+    assert len(stages) == 5 * 5  # ingest, describe, reconstruct, analysis, video
     skipped = stages[(stages.motion_id == "walk_00002") & (stages.stage == "analysis")]
     assert skipped.status.item() == "skipped" and "reconstruction failed" in skipped.error.item()
     report = json.loads((results / "reports" / "run.json").read_text())
@@ -99,7 +99,9 @@ def test_errors_name_the_file_and_no_local_path(lab) -> None:
 def test_calibration_from_the_command_line(lab) -> None:
     _, results, _ = lab
     calibration = _table(results, "subject_calibration")
-    assert set(calibration.motion_id) == {"walk_00000"}  # walk_00004: internal
+    # walk_00004: internal; walk_00003's description failed (its comment is withheld), not
+    # its capture
+    assert set(calibration.motion_id) == {"walk_00000", "walk_00003"}
     scales = calibration[calibration.quantity == "segment_scale"].value
     assert len(scales) and (scales != 1.0).any()
 
@@ -112,7 +114,7 @@ def test_no_private_value_in_any_output(lab) -> None:
             text = path.read_bytes().decode("latin-1").casefold()
             assert not any(secret in text for secret in secrets), path
     leak = _table(results, "motion_stages").set_index(["motion_id", "stage"]).error
-    assert "comment: contains subject s01's private.name" in leak[("walk_00003", "ingest")]
+    assert "comment: contains subject s01's private.name" in leak[("walk_00003", "describe")]
     assert _table(results, "motions").set_index("motion_id").comment.isna()["walk_00003"]
 
 

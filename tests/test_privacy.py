@@ -23,7 +23,6 @@ from motiondb.privacy import Gate, private_values, private_values_of
 from motiondb.raw.ingest import ingest_motion
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.sample.writer import write_scale_sample
-from motiondb.taxonomy import load_tree
 from motiondb.web.site import environment
 
 PRIVATE = {
@@ -210,7 +209,7 @@ def test_a_public_c3d_naming_a_subject_fails_its_motion(tmp_path: Path) -> None:
     write_c3d(path, rate_hz=recording.rate_hz, labels=list(recording.labels),
               points_m=recording.markers, events=[(f"contact {email}", "General", 0.1)])
     result = ingest_motion(
-        tmp_path, "walk_00000", resolve_tag=load_tree().resolve,
+        tmp_path, "walk_00000",
         marker_sets={n: s.labels for n, s in load_marker_sets().items()},
         object_model=lambda o: load_object(tmp_path, o),
         subject=lambda s: load_subject(tmp_path, s))

@@ -15,12 +15,11 @@ from motiondb.layout import Layout
 from motiondb.raw.ingest import ingest_motion, resample_to_frames
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.recon.reconstruct import sensor_streams
-from motiondb.taxonomy import load_tree
 
 
 def _ingest(root: Path, motion: str):
     return ingest_motion(
-        root, motion, resolve_tag=load_tree().resolve,
+        root, motion,
         marker_sets={n: s.labels for n, s in load_marker_sets().items()},
         object_model=lambda o: load_object(root, o),
         subject=lambda s: load_subject(root, s),

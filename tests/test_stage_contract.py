@@ -12,6 +12,7 @@ import pytest
 from motiondb import layout
 from motiondb.db.tables import TABLES
 from motiondb.manifest import (
+    MANIFEST_FORMAT,
     FileEntry,
     Manifest,
     ObjectEntry,
@@ -24,8 +25,9 @@ from motiondb.manifest import (
 from motiondb.resources import PROJECT_ROOT
 
 PACKAGE = PROJECT_ROOT / "motiondb"
-RAW_READING_RULES = {"ingest", "tables", "release"}
-"""The rules that carry the raw folder: ingestion, the dataset tables and the release."""
+RAW_READING_RULES = {"describe", "ingest", "tables", "release"}
+"""The rules that carry the raw folder: the descriptions, ingestion, the dataset tables and the
+release."""
 GATE_RULES = {"privacy", "index", "site"}
 """Rules that apply the privacy gate, which reads the subjects' private values (params.private)."""
 LATER_STAGES = ("recon", "analysis", "media", "web", "db/index.py", "db/query.py",
@@ -103,7 +105,7 @@ def test_a_manifest_round_trips(tmp_path: Path) -> None:
                     "ab" * 32)
     manifest = Manifest(
         "walk", "ok", warnings=("a warning",), raw_root="/data/raw", date="2026-11-02",
-        institution="lab", project="p", comment="Walking — ünïcode", tags=("walk",),
+        institution="lab", project="Walking — ünïcode",
         subjects=(SubjectEntry("s01", 1.7, 65.5, "gait", "S:", None, "raw/markersets/gait.yaml",
                                {"markers": {"A": {"landmark": "C7"}}}, "gait", 1),),
         objects=(ObjectEntry("stairs", "environment", (ObjectMarker("m1", (0.1, 0.2, 0.3)),),
@@ -116,6 +118,7 @@ def test_a_manifest_round_trips(tmp_path: Path) -> None:
     assert back == manifest
     assert back.c3d == c3d and back.data_visibility == "public"
     assert c3d.public_path("walk") == "raw/motions/walk/walk.c3d"
-    stale = (tmp_path / "manifest.json").read_text().replace('"format": 1', '"format": 0')
+    stale = (tmp_path / "manifest.json").read_text().replace(f'"format": {MANIFEST_FORMAT}',
+                                                             '"format": 0')
     with pytest.raises(Exception, match="rerun ingestion"):
         Manifest.from_json(stale)

@@ -98,38 +98,46 @@ def test_second_run_does_nothing(workflow_results: Path) -> None:
     assert _planned_jobs(workflow_results) == []
 
 
-def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path,
-                                                    tmp_path: Path) -> None:
+@pytest.mark.parametrize("field, value, batch_rules", [
+    ("comment", "Edited comment.", ["describe"]),
+    ("tags", ["walk", "speed/slow"], ["describe"]),
+    ("date", "2026-11-03", ["analysis", "describe", "ingest", "reconstruct", "table_parts",
+                            "video"]),
+])
+def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path, tmp_path: Path,
+                                                    field: str, value: object,
+                                                    batch_rules: list[str]) -> None:
+    """An edit of a motion's description (tags, comment) reruns its batch's description and
+    the dataset-wide steps, no stage; an edit of its capture metadata reruns its batch."""
     copy = tmp_path / "results"
     shutil.copytree(workflow_results, copy, symlinks=True)
     spec_path = copy / "sample" / "motions" / "walk_fast" / "motion.yaml"
     spec = yaml.safe_load(spec_path.read_text())
-    spec["comment"] = "Edited comment."
+    assert spec[field] != value
+    spec[field] = value
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
     jobs = _planned_jobs(copy)
     batch = batch_of("walk_fast", defaults().batches)
+    assert sorted(rule for rule, wildcards in jobs if wildcards) == batch_rules
     assert {wildcards for _, wildcards in jobs} == {"", f"batch={batch}"}
-    assert sorted(rule for rule, _ in jobs) == [
-        "all", "analysis", "index", "ingest", "privacy", "reconstruct", "site", "table_parts",
-        "tables", "video",
-    ]
+    assert sorted(rule for rule, wildcards in jobs if not wildcards) == [
+        "all", "index", "privacy", "site", "tables"]
 
 
-BATCH_RULES = {"ingest", "reconstruct", "analysis", "video", "table_parts"}
+BATCH_RULES = {"describe", "ingest", "reconstruct", "analysis", "video", "table_parts"}
 
 
 @pytest.mark.parametrize("data_file, reruns", [
     (DEFAULT_MODEL, {"model_exports", "reconstruct", "analysis", "table_parts", "tables",
                      "privacy", "index", "site", "all"}),
-    (DEFAULT_TREE_PATH, {"ingest", "tables", "privacy", "index", "site", "reconstruct",
-                         "analysis", "video", "table_parts", "all"}),
+    (DEFAULT_TREE_PATH, {"describe", "tables", "privacy", "index", "site", "all"}),
 ])
 def test_editing_a_data_file_reruns_what_reads_it(workflow_results: Path, data_file: Path,
                                                   reruns: set[str]) -> None:
     """The project's data files are declared inputs: an edited model reruns the exports, every
     reconstruction and what follows, and no ingestion or video job; an edited taxonomy reruns
-    ingestion (tags are resolved there) and so everything after it. (Snakemake compares the
-    inputs' checksums: the edit is a YAML comment, taken back afterwards.)"""
+    the descriptions (tags are resolved there) and the dataset-wide steps, no stage. (Snakemake
+    compares the inputs' checksums: the edit is a YAML comment, taken back afterwards.)"""
     with project_files(fcntl.LOCK_EX):  # no other test's workflow reads the edit
         before, content = data_file.stat(), data_file.read_bytes()
         try:

@@ -14,8 +14,16 @@ import pyarrow as pa
 from motiondb.db import tables
 from motiondb.errors import InputError
 from motiondb.jobs.batches import MotionRun
-from motiondb.layout import METADATA_TABLES, PER_MOTION_TABLES, STAGES, Layout
+from motiondb.layout import (
+    DESCRIBE,
+    METADATA_TABLES,
+    MOTION_STAGES,
+    PER_MOTION_TABLES,
+    STAGES,
+    Layout,
+)
 from motiondb.manifest import Manifest, read_manifest
+from motiondb.raw.description import Description
 from motiondb.raw.folder import OBJECTS_DIR, SUBJECTS_DIR
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.raw.planning import definition_files
@@ -114,14 +122,20 @@ def motion_outcome(statuses: Sequence[StageStatus]) -> tuple[str, str | None, st
 
 def _motion_rows(
     manifest: Manifest,
+    description: Description,
     statuses: Sequence[StageStatus],
     layout: Layout,
     per_motion: Mapping[str, tuple[Path, str]],
 ) -> dict[str, list[dict]]:
-    """Rows of the motion-level tables for one motion's manifest and stage statuses.
+    """Rows of the motion-level tables for one motion's manifest, description and stage
+    statuses (the description's status follows ingestion's).
 
     Only public files are listed; derived files inherit the visibility of the C3D file."""
     motion_id = manifest.motion_id
+    described = {DESCRIBE: StageStatus(motion_id, DESCRIBE, description.status,
+                                       description.error)}
+    by_stage = {s.stage: s for s in statuses} | described
+    statuses = [by_stage[stage] for stage in MOTION_STAGES if stage in by_stage]
     status, failed_stage, error = motion_outcome(statuses)
     visibility = manifest.data_visibility
     rows: dict[str, list[dict]] = {
@@ -131,7 +145,7 @@ def _motion_rows(
                 "date": manifest.date,
                 "institution_id": manifest.institution,
                 "project_id": manifest.project,
-                "comment": manifest.comment,
+                "comment": description.comment,
                 "status": status,
                 "failed_stage": failed_stage,
                 "error": error,
@@ -167,7 +181,7 @@ def _motion_rows(
         {"motion_id": motion_id, "object_id": o.id, "prefix": o.prefix, "n_markers": o.n_markers}
         for o in manifest.objects
     ]
-    rows["motion_tags"] = [{"motion_id": motion_id, "node_id": t} for t in manifest.tags]
+    rows["motion_tags"] = [{"motion_id": motion_id, "node_id": t} for t in description.tags]
     files = []
     c3d_path = manifest.c3d.public_path(motion_id) if manifest.c3d else None
     for f in manifest.files:
@@ -212,6 +226,7 @@ def build_tables(
     results_root: str | Path,
     info: DatasetInfo,
     runs: Mapping[str, Mapping[str, MotionRun]],
+    descriptions: Mapping[str, Description],
     unreadable: Mapping[str, str],
     fit_summary: pa.Table,
     tree: Tree,
@@ -220,7 +235,8 @@ def build_tables(
     failures (motion id or None, stage, error).
 
     ``runs`` maps each per-motion stage to its motions' runs (the batch records); the motions
-    are ingestion's. ``unreadable``: motions whose per-motion tables the part jobs could not
+    are ingestion's. ``descriptions``: the motions' tags and comments (a motion without one is
+    that motion's failure). ``unreadable``: motions whose per-motion tables the part jobs could not
     read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
     motion whose manifest or statuses cannot be read back is that motion's failure; the others
     are unaffected. Memory: the metadata rows of all motions, no frame data.
@@ -243,6 +259,8 @@ def build_tables(
     out = _metadata_tables(info, subjects, objects)
     collected: dict[str, list[dict]] = {}
     for motion_id in sorted(runs[STAGES[0]]):
+        description = descriptions.get(motion_id) or Description(
+            motion_id, "failed", "no description was recorded: rerun the workflow")
         try:
             if motion_id in unreadable:
                 raise InputError(layout.motion_dir(motion_id), unreadable[motion_id])
@@ -253,16 +271,19 @@ def build_tables(
                        runs[owner][motion_id].outputs[f"{name}.parquet"])
                 for name, owner in PER_MOTION_TABLES.items()
             }
-            rows = _motion_rows(manifest, stages, layout, published)
+            rows = _motion_rows(manifest, description, stages, layout, published)
         except (OSError, ValueError, KeyError, TypeError, InputError) as exc:
             message = str(exc) if motion_id in unreadable else (
                 f"results cannot be read back: {exc}")
             manifest, stages = _motion_failure(motion_id, message)
-            rows = _motion_rows(manifest, stages, layout, {})
+            rows = _motion_rows(manifest, description, stages, layout, {})
         for name, table_rows in rows.items():
             collected.setdefault(name, []).extend(table_rows)
         failures += [{"motion_id": s.motion_id, "stage": s.stage, "error": s.error}
                      for s in stages if s.status == "failed"]
+        if description.status == "failed":
+            failures.append({"motion_id": motion_id, "stage": DESCRIBE,
+                             "error": description.error})
     for name in METADATA_TABLES[METADATA_TABLES.index("motions"):]:
         out[name] = _rows(name, collected.get(name, []))
     out["fit_quality"] = fit_quality(fit_summary, out["motion_tags"], tree)

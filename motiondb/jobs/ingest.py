@@ -3,23 +3,25 @@ manifest and per-motion tables of the capture (:func:`motiondb.raw.ingest.ingest
 
 from __future__ import annotations
 
+import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 
 from motiondb.db import tables
 from motiondb.errors import DatasetError, InputError
+from motiondb.files import write_atomic
 from motiondb.jobs.batches import BatchOutcome, fingerprint, run_batch
 from motiondb.layout import Layout, stage_tables
-from motiondb.manifest import write_manifest
+from motiondb.manifest import MANIFEST_FORMAT, write_manifest
 from motiondb.raw import markersets
+from motiondb.raw.folder import RawFolder
 from motiondb.raw.ingest import failed_ingest, ingest_motion
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.raw.planning import PlannedInputs, planned_inputs
 from motiondb.stage import guarded, public_message
-from motiondb.taxonomy import Tree
 
 STAGE = "ingest"
 
@@ -49,6 +51,22 @@ def raw_inputs(root: str | Path, motion_id: str,
             *sorted({*spec.files, *spec.videos}), *spec.definitions, *meshes)
 
 
+def update_captures(path: str | Path, captures: Mapping[str, str]) -> bool:
+    """Write a batch's capture file (motion id -> what its motion.yaml says about the capture,
+    motiondb.raw.planning.PlannedInputs.capture) when its content changed, so that its
+    modification time tells the workflow when the batch's ingestion must run again; whether
+    it wrote. Written while planning, before any job, from what planning read."""
+    path = Path(path)
+    text = json.dumps(dict(sorted(captures.items())), indent=1) + "\n"
+    try:
+        if path.read_text(encoding="utf-8") == text:
+            return False
+    except OSError:
+        pass
+    write_atomic(path, text)
+    return True
+
+
 def _stat(path: Path) -> list[int] | None:
     try:
         info = path.stat()
@@ -59,26 +77,28 @@ def _stat(path: Path) -> list[int] | None:
 
 @dataclass(frozen=True)
 class IngestJob:
-    """What every motion of an ingestion batch shares: the raw dataset, the results, the
-    tree, the time limit, and the digest of the project files ingestion reads (schemas,
-    marker sets, taxonomy: ``shared``)."""
+    """What every motion of an ingestion batch shares: the raw dataset, the results, the time
+    limit, and the digest of the project files ingestion reads (schemas, marker sets:
+    ``shared``)."""
 
     raw: Path
     layout: Layout
-    tree: Tree
     shared: str
     timeout_s: float | None
     log: logging.Logger
 
     def fingerprint(self, motion_id: str) -> str:
-        """Size and modification time of the raw files the motion reads (re-reading them is
-        ingestion's own cost; later stages fingerprint the checksums in the manifest)."""
-        files = (self.raw / "dataset.yaml", *raw_inputs(self.raw, motion_id))
-        return fingerprint(STAGE, self.shared,
-                           [[p.relative_to(self.raw).as_posix(), _stat(p)] for p in files])
+        """What the motion.yaml says about the capture, and size and modification time of the
+        other raw files the motion reads (re-reading them is ingestion's own cost; later stages
+        fingerprint the checksums in the manifest)."""
+        spec = planned_inputs(self.raw, motion_id)
+        files = (self.raw / "dataset.yaml", *raw_inputs(self.raw, motion_id, spec)[1:])
+        return fingerprint(STAGE, self.shared, MANIFEST_FORMAT, spec.capture,
+                           [[str(p), _stat(p)] for p in files])
 
-    def run(self, motion_id: str) -> str:
-        """Ingest one motion; write its tables and manifest; its status."""
+    def run(self, motion_id: str, folder: RawFolder) -> str:
+        """Ingest one motion (``folder``: the raw folder as the batch listed it); write its
+        tables and manifest; its status."""
         roots = ((self.raw, "raw"), (self.layout.root, "derived"))
 
         def work():
@@ -86,12 +106,12 @@ class IngestJob:
             return ingest_motion(
                 self.raw,
                 motion_id,
-                resolve_tag=self.tree.resolve,
                 marker_sets=markersets.labels(documents),
                 documents={k: v for k, v in documents.items()
                            if not isinstance(v, DatasetError)},
                 object_model=lambda object_id: load_object(self.raw, object_id),
                 subject=lambda subject_id: load_subject(self.raw, subject_id),
+                folder=folder,
             )
 
         result, status = guarded(motion_id, STAGE, work, self.log, timeout_s=self.timeout_s,
@@ -113,5 +133,8 @@ class IngestJob:
         return manifest.status
 
     def batch(self, motion_ids: Sequence[str]) -> BatchOutcome:
-        """Ingest the motions whose raw files changed."""
-        return run_batch(self.layout, STAGE, motion_ids, self.fingerprint, self.run, self.log)
+        """Ingest the motions whose raw files changed; the raw folder is listed once (a
+        listing per motion would make a batch's cost grow with the dataset's size)."""
+        folder = RawFolder(self.raw)
+        return run_batch(self.layout, STAGE, motion_ids, self.fingerprint,
+                         lambda motion_id: self.run(motion_id, folder), self.log)

@@ -158,7 +158,7 @@ def motion_problems(
 ) -> tuple[tuple[str, ...], list[InputError]]:
     """The tags of the motion in `doc` (the file `path`) as node ids, and every problem of it,
     against `context` and its named files, `located` (field → real path, or its problem)."""
-    tags, tag_errors = _resolve_tags(doc.get("tags", []), path, context.resolve_tag)
+    tags, tag_errors = resolve_tags(doc.get("tags", []), path, context.resolve_tag)
     return tags, [
         *_subject_reference_errors(doc["subjects"], path, context.subjects, context.marker_sets),
         *_object_reference_errors(doc.get("objects", []), path, context.objects),
@@ -280,7 +280,7 @@ def _date_errors(text: str, path: Path) -> list[InputError]:
     return []
 
 
-def _resolve_tags(
+def resolve_tags(
     terms: Sequence[str], path: Path, resolve_tag: TagResolver | None
 ) -> tuple[tuple[str, ...], list[InputError]]:
     """The tags' node ids (sorted, unique), an error for each term written twice and for each

@@ -233,6 +233,26 @@ def schema_errors(doc: Any, schema: str, path: Path) -> list[InputError]:
     return _unique(found)
 
 
+@cache
+def _part(name: str,
+          fields: tuple[str, ...]) -> tuple[dict[str, Any], jsonschema.Draft202012Validator]:
+    """Schema `name` restricted to its properties `fields` (others allowed, unchecked)."""
+    full = _schema(name)
+    part = {**full, "properties": {f: full["properties"][f] for f in fields},
+            "required": [f for f in full.get("required", []) if f in fields],
+            "additionalProperties": True}
+    return part, jsonschema.Draft202012Validator(part)
+
+
+def field_errors(doc: Any, schema: str, fields: tuple[str, ...], path: Path) -> list[InputError]:
+    """Every violation of `schema`'s definitions of the fields `fields` by `doc` (a mapping;
+    its other fields are not checked), sorted by field."""
+    part, validator = _part(schema, fields)
+    violations = sorted(validator.iter_errors(doc), key=lambda e: _path_key(e.absolute_path))
+    return _unique(InputError(path, problem, field=at or None)
+                   for violation in violations for at, problem in _explain(violation, part))
+
+
 def non_finite_errors(doc: Any, path: Path) -> list[InputError]:
     """NaN and infinite numbers, which YAML accepts (.nan, .inf) but no field does."""
     return [

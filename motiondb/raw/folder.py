@@ -48,6 +48,10 @@ OBJECTS_DIR = "objects"
 MOTIONS_DIR = "motions"
 MARKERSETS_DIR = "markersets"
 MOTION_FILE = "motion.yaml"
+DESCRIPTION_FIELDS = ("tags", "comment")
+"""The fields of a motion.yaml that say what the motion is and that no stage computes on: the
+description (motiondb.raw.description), read apart from the capture, so that editing them
+redoes no ingestion and nothing after it."""
 
 
 class MotionFolders(NamedTuple):
@@ -168,22 +172,27 @@ def _outside_problem(raw: RawFolder, area: Path, real: Path) -> str:
     return f"expected a file inside {where}, found a link to {real}"
 
 
-def checked_document(raw: RawFolder, path: Path, schema: str) -> dict[str, Any]:
+def checked_document(raw: RawFolder, path: Path, schema: str,
+                     without: tuple[str, ...] = ()) -> dict[str, Any]:
     """The document in `path` (inside the raw folder), valid against `schema` with finite
-    numbers, else DatasetError."""
+    numbers, else DatasetError; its fields `without` are left out unchecked."""
     try:
         doc = read_yaml(inside(raw, path))
     except InputError as exc:
         raise DatasetError([exc]) from None
     if doc is None:
         raise DatasetError([InputError(path, "expected a mapping of fields, found an empty file")])
+    if without and isinstance(doc, dict):
+        doc = {key: value for key, value in doc.items() if key not in without}
     raise_if(schema_errors(doc, schema, path) or non_finite_errors(doc, path))
     return doc
 
 
-def read_motion(raw: RawFolder, motion_id: str) -> dict[str, Any]:
-    """motions/<id>/motion.yaml, checked against its schema."""
-    return checked_document(raw, raw.root / MOTIONS_DIR / motion_id / MOTION_FILE, "motion")
+def read_motion(raw: RawFolder, motion_id: str, capture: bool = False) -> dict[str, Any]:
+    """motions/<id>/motion.yaml, checked against its schema (`capture`: without its description,
+    DESCRIPTION_FIELDS)."""
+    return checked_document(raw, raw.root / MOTIONS_DIR / motion_id / MOTION_FILE, "motion",
+                            DESCRIPTION_FIELDS if capture else ())
 
 
 # --- names in the folder ------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from motiondb.manifest import (
     VideoEntry,
 )
 from motiondb.media import video
-from motiondb.raw.folder import MOTIONS_DIR
+from motiondb.raw.folder import MOTIONS_DIR, RawFolder
 from motiondb.raw.loader import load_motion
 from motiondb.raw.planning import blur_overrides_of, published_source
 from motiondb.raw.records import MotionFile, MotionSpec, ObjectModel, Subject
@@ -429,8 +429,8 @@ def _known(root: Path, spec: MotionSpec, subject: Callable[[str], Subject],
             o.prefix, bounds))
     return Manifest(
         spec.id, "ok", raw_root=str(root), date=spec.date.isoformat(),
-        institution=spec.institution, project=spec.project, comment=spec.comment,
-        tags=spec.tags, subjects=tuple(subjects), objects=tuple(objects),
+        institution=spec.institution, project=spec.project,
+        subjects=tuple(subjects), objects=tuple(objects),
         files=tuple(_file_entry(root, spec.id, f, checksums) for f in spec.files),
         withheld=withheld)
 
@@ -439,13 +439,14 @@ def ingest_motion(
     root: str | Path,
     motion_id: str,
     *,
-    resolve_tag: Callable[[str], str] | None,
     marker_sets: Mapping[str, tuple[str, ...] | InputError],
     object_model: Callable[[str], ObjectModel],
     subject: Callable[[str], Subject],
     documents: Mapping[str, tuple[Path, Mapping]] | None = None,
+    folder: RawFolder | None = None,
 ) -> MotionIngest:
-    """Validate and read one motion of the raw dataset at ``root``.
+    """Validate and read one motion of the raw dataset at ``root``: its capture (the
+    description is motiondb.raw.description's).
 
     ``marker_sets`` maps every marker set a motion may name to its labels, or to the error of
     its file (a dataset's own marker set with problems: a motion that names it fails with
@@ -454,11 +455,13 @@ def ingest_motion(
     ``object_model(object_id)`` gives an object's model (marker names and positions),
     ``subject(subject_id)`` a subject (its size goes into the manifest; its private values
     must not be in the motion's public metadata or files: such a motion fails, see
-    :func:`privacy_findings`).
+    :func:`privacy_findings`). ``folder``: the raw folder as already listed (a batch's
+    motions share it; see :func:`motiondb.raw.loader.load_motion`).
     """
     root = Path(root)
     try:
-        spec = load_motion(root, motion_id, resolve_tag=resolve_tag, marker_sets=tuple(marker_sets))
+        spec = load_motion(root, motion_id, marker_sets=tuple(marker_sets), capture=True,
+                           folder=folder)
     except InputError as exc:
         return failed_ingest(motion_id, exc)
     checksums, withheld = file_facts(spec)
@@ -529,11 +532,12 @@ def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:
 
 
 def privacy_findings(spec: MotionSpec, gate: privacy.Gate) -> list[privacy.Finding]:
-    """Private values of the motion's subjects in its public metadata (comment, file paths,
+    """Private values of the motion's subjects in its public capture metadata (file paths,
     camera names) or in the bytes of its public raw files (C3D parameters such as
-    ``SUBJECTS:NAMES``, force and IMU files); recorded videos are published only anonymised."""
+    ``SUBJECTS:NAMES``, force and IMU files); recorded videos are published only anonymised.
+    (The comment is checked with the description, motiondb.raw.description.)"""
     where = f"motions/{spec.id}/motion.yaml"
-    findings = gate.check_text(f"{where}: comment", spec.comment or "")
+    findings = []
     for index, file in enumerate(spec.files):
         findings += gate.check_text(f"{where}: files[{index}]",
                                     f"{file.path} {file.camera or ''}")

@@ -115,16 +115,21 @@ def load_motion(
     *,
     resolve_tag: TagResolver | None = None,
     marker_sets: Collection[str] | None = None,
+    capture: bool = False,
+    folder: RawFolder | None = None,
 ) -> MotionSpec:
-    """Load and check one motion, reading only the subjects and objects it names.
+    """Load and check one motion, reading only the subjects and objects it names (`capture`:
+    not its description, whose fields are then neither checked nor loaded: no tags, no
+    comment; motiondb.raw.description reads them). `folder`: the dataset's folder as already
+    listed, for loading many motions (listing it costs in proportion to the motions).
 
     Raises DatasetError listing every problem of the motion and of the files it depends on.
     """
     root = Path(root)
     info = _load_info(root)
-    raw = RawFolder(root)
+    raw = folder or RawFolder(root)
     require_motion(raw, motion_id)
-    doc = read_motion(raw, motion_id)
+    doc = read_motion(raw, motion_id, capture)
     context = Context(
         info=info,
         subjects=_load_some(raw, SUBJECTS_DIR, [s["id"] for s in doc["subjects"]], _subject_file),

@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 
 from motiondb.errors import DatasetError, InputError
 from motiondb.files import sha256 as file_sha256
+from motiondb.raw.description import capture_digest
 from motiondb.raw.documents import is_id, read_yaml
 from motiondb.raw.folder import (
     DATASET_FILE,
@@ -48,6 +49,9 @@ class PlannedInputs(NamedTuple):
     """Its videos and their blur override files (<video stem>.blur.yaml) that exist."""
     definitions: tuple[Path, ...]
     """The subject, object and marker set files it names (that exist)."""
+    capture: str = ""
+    """What its motion.yaml says about the capture (motiondb.raw.description.capture_digest):
+    ingestion reruns when it changes, not when only the description does."""
     problem: str | None = None
     """Why its motion.yaml cannot be read, when it cannot (ingestion reports every problem)."""
 
@@ -100,6 +104,7 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
         doc = read_yaml(inside(raw, folder / MOTION_FILE))
     except InputError as exc:
         doc, problem = None, str(exc)
+    capture = capture_digest(doc, f"{problem} {_status(folder / MOTION_FILE)}")
     named = named_files(doc)
     files = [n for n in named if is_data_file(raw, folder, n.path)]
     overrides = [str(blur_overrides_of(PurePosixPath(normal_path(n.path))))
@@ -115,8 +120,17 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
             *(folder / o for o in overrides if is_data_file(raw, folder, o)),
         ),
         definitions=tuple(p for p in definitions if raw.holds(p)),
+        capture=capture,
         problem=problem,
     )
+
+
+def _status(path: Path) -> tuple[int, int] | None:
+    try:
+        info = path.stat()
+    except OSError:
+        return None
+    return info.st_size, info.st_mtime_ns
 
 
 def _named_definitions(doc: Any) -> list[tuple[str, str]]:

@@ -19,7 +19,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.errors import InputError
-from motiondb.layout import DERIVED_PREFIX, PARTITIONED, STAGES, Layout
+from motiondb.layout import DERIVED_PREFIX, MOTION_STAGES, PARTITIONED, Layout
 from motiondb.taxonomy import Tree
 
 REQUIRED_TABLES = (
@@ -135,7 +135,8 @@ def motion_records(
                 "objects": sorted(o["object_id"] for o in objects.get(motion_id, [])),
                 "tags": node_ids,
                 "fit": sorted(fits.get(motion_id, []), key=lambda f: f["subject_id"]),
-                "stages": sorted(stages.get(motion_id, []), key=lambda s: STAGES.index(s["stage"])),
+                "stages": sorted(stages.get(motion_id, []),
+                                 key=lambda s: MOTION_STAGES.index(s["stage"])),
                 "fit_error_m": fit_errors[motion_id],
                 "files": sorted(files.get(motion_id, []), key=lambda f: f["path"]),
             }

@@ -1,0 +1,23 @@
+# Per batch of motions: their descriptions (tags, comment) from their motion.yaml files, apart
+# from the capture, so that editing them reruns this job and the dataset-wide steps only.
+
+
+rule describe:
+    input:
+        motions=batch_motion_files,
+        sample=sample_folder,
+        schemas=SCHEMAS,
+        taxonomy=TAXONOMY,
+    output:
+        LAYOUT.batch_record(DESCRIBE, "{batch}"),
+    params:
+        raw=RAW,
+        motions=batch_motions,
+    log:
+        LAYOUT.log("describe", "{batch}.log"),
+    benchmark:
+        LAYOUT.benchmark("describe", "{batch}.tsv")
+    conda:
+        "../environment.yml"
+    script:
+        "../scripts/describe.py"

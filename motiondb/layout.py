@@ -21,6 +21,7 @@ once. A results folder holds::
     model/                           the reference model's report and exports
     site/                            the static website
     site.state.json                  the site build's state (what each file was made from)
+    planning.state.json              what planning found each motion reads, and when
     reports/privacy.state.json       the table files the gate found clean, and under what
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
@@ -216,6 +217,11 @@ class Layout:
     def site(self) -> Path:
         """The static website's folder."""
         return self.root / "site"
+
+    @property
+    def planning_state(self) -> Path:
+        """What planning found each motion reads (motiondb.raw.planning.PlanCache)."""
+        return self.root / "planning.state.json"
 
     @property
     def privacy_state(self) -> Path:

@@ -12,7 +12,7 @@ from motiondb.options import from_config
 from motiondb.raw.loader import validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
 from motiondb.raw.messages import problems_report
-from motiondb.raw.planning import definition_files, motion_folders, planned_inputs
+from motiondb.raw.planning import PlanCache, definition_files, motion_folders
 from motiondb.resources import MARKERSET_DIR, SCHEMA_DIR
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 from motiondb.workflow import disk_hint, hold_results, run_summary, share_workdir, unwritable
@@ -27,6 +27,7 @@ LAYOUT = Layout(config["results"])
 OPTIONS = from_config(config)
 SAMPLE = not config["raw"]
 RAW = str(LAYOUT.sample) if SAMPLE else config["raw"]
+PLANS = PlanCache(RAW, LAYOUT.planning_state)
 # The project's own data files, inputs of every job whose code reads them.
 MODEL = str(DEFAULT_MODEL)
 MARKER_SETS = sorted(str(p) for p in MARKERSET_DIR.glob("*.yaml"))
@@ -59,15 +60,19 @@ def _motion_folders():
         RAW, resolve_tag=load_tree().resolve, marker_sets=known_ids(RAW), motions=False
     ) + [str(e) for e in marker_set_problems(RAW)]
     problems += [spec.problem for m in folders.ids if (spec := _planned(m)).problem]
+    try:
+        PLANS.save(folders.ids)
+    except OSError as exc:
+        raise unwritable(LAYOUT.root, exc) from None
     if problems:
         print(problems_report(RAW, sorted(problems)), file=sys.stderr)
     return folders
 
 
-@cache
 def _planned(motion):
-    """What a motion's ingestion reads, as far as its motion.yaml can be read."""
-    return planned_inputs(RAW, motion)
+    """What a motion's ingestion reads, as far as its motion.yaml can be read (planned once
+    per run, and kept between runs while nothing it looked at changed)."""
+    return PLANS.planned(motion)
 
 
 def _batches():

@@ -13,8 +13,10 @@ import yaml
 from test_dataset import FILES, GRASP, WALK, edit, write_dataset
 
 from motiondb.errors import DatasetError
+from motiondb.raw import planning
 from motiondb.raw.loader import load_dataset
 from motiondb.raw.planning import (
+    PlanCache,
     definition_files,
     layout_problems,
     motion_folders,
@@ -172,3 +174,71 @@ def test_the_motion_wildcard_is_the_schemas_id() -> None:
     constraint = re.search(r'motion=r"(.+)",', smk).group(1)
     slug = yaml.safe_load((SCHEMA_DIR / "dataset.yaml").read_text())["$defs"]["slug"]["pattern"]
     assert slug == f"^{constraint}$(?!\\n)"
+
+
+def _edits(root: Path, outside: Path) -> list:
+    """Edits that change what planning finds (each applied after the previous ones)."""
+    folder = root / "motions/walk_01"
+
+    def rename_file() -> None:
+        doc = yaml.safe_load((folder / "motion.yaml").read_text())
+        doc["files"][0]["path"] = "moved.c3d"
+        (folder / "walk_01.c3d").rename(folder / "moved.c3d")
+        (folder / "motion.yaml").write_text(yaml.safe_dump(doc))
+
+    def link_outside() -> None:
+        (folder / "moved.c3d").unlink()
+        (outside / "moved.c3d").write_bytes(b"c3d")
+        (folder / "moved.c3d").symlink_to(outside / "moved.c3d")
+
+    def link_inside() -> None:
+        (folder / "moved.c3d").unlink()
+        (folder / "moved.c3d").symlink_to("static.c3d")
+
+    def retarget_link() -> None:
+        (folder / "static.c3d").rename(folder / "static.bak")
+        os.mkdir(folder / "static.c3d")  # the link now leads to a folder
+
+    return [
+        lambda: (folder / "video/cam1.blur.yaml").write_text("add: []\n"),
+        lambda: (folder / "video/cam1.blur.yaml").unlink(),
+        rename_file,
+        link_outside,
+        link_inside,
+        retarget_link,
+        lambda: (root / "subjects/s01.yaml").unlink(),
+        lambda: (folder / "motion.yaml").write_text("subjects: [\n"),
+    ]
+
+
+def test_the_plan_cache_gives_what_planning_finds_after_every_edit(root: Path,
+                                                                   tmp_path: Path) -> None:
+    """An entry kept between plans is used only while nothing it looked at changed."""
+    state = tmp_path / "planning.state.json"
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    ids = ("grasp_cup", "walk_01")
+    first = PlanCache(root, state)
+    assert [first.planned(m) for m in ids] == [planned_inputs(root, m) for m in ids]
+    first.save(ids)
+    for number, edit_files in enumerate(_edits(root, outside)):
+        edit_files()
+        cache = PlanCache(root, state)
+        assert cache.planned("walk_01") == planned_inputs(root, "walk_01"), number
+        assert cache.planned("grasp_cup") == planned_inputs(root, "grasp_cup"), number
+        cache.save(ids)
+
+
+def test_an_unchanged_dataset_is_planned_from_the_cache(root: Path, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    state = tmp_path / "planning.state.json"
+    first = PlanCache(root, state)
+    expected = first.planned("walk_01")
+    first.save(["walk_01"])
+    calls = []
+    monkeypatch.setattr(planning, "planned_inputs", lambda *a: calls.append(a))
+    again = PlanCache(root, state)
+    assert again.planned("walk_01") == expected and calls == []
+    assert PlanCache(tmp_path / "elsewhere", state)._entries == {}  # another raw folder
+    state.write_text("{not json")
+    assert PlanCache(root, state)._entries == {}

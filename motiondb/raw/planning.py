@@ -7,13 +7,16 @@ the loader checks it, so that no stage follows a link again.
 
 from __future__ import annotations
 
+import json
 import os
 import stat
+from collections.abc import Iterable
 from pathlib import Path, PurePosixPath
 from typing import Any, NamedTuple
 
 from motiondb.errors import DatasetError, InputError
 from motiondb.files import sha256 as file_sha256
+from motiondb.files import write_atomic
 from motiondb.raw.description import capture_digest
 from motiondb.raw.documents import is_id, read_yaml
 from motiondb.raw.folder import (
@@ -54,6 +57,9 @@ class PlannedInputs(NamedTuple):
     ingestion reruns when it changes, not when only the description does."""
     problem: str | None = None
     """Why its motion.yaml cannot be read, when it cannot (ingestion reports every problem)."""
+    watched: tuple[Path, ...] = ()
+    """Every path whose presence or kind planning looked at: the motion's folder, its
+    motion.yaml, the files and definitions it names, the blur override files it would read."""
 
 
 def motion_folders(root: str | Path) -> MotionFolders:
@@ -113,6 +119,8 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
         raw.root / folder_name / f"{item_id}.yaml"
         for folder_name, item_id in _named_definitions(doc)
     ]
+    watched = [folder, folder / MOTION_FILE, *(folder / n.path for n in named),
+               *(folder / o for o in overrides), *definitions]
     return PlannedInputs(
         files=tuple(folder / normal_path(n.path) for n in files),
         videos=(
@@ -122,7 +130,91 @@ def planned_inputs(root: str | Path, motion_id: str) -> PlannedInputs:
         definitions=tuple(p for p in definitions if raw.holds(p)),
         capture=capture,
         problem=problem,
+        watched=tuple(dict.fromkeys(watched)),
     )
+
+
+PLAN_FORMAT = 1
+
+
+class PlanCache:
+    """The planned inputs of a dataset's motions kept between plans (a file in the results).
+
+    Planning a motion reads and checks its motion.yaml and the paths it names (about a
+    millisecond); a KIT-sized dataset would pay that for every motion on every run. An entry is
+    reused while every path it watched (PlannedInputs.watched) has the same status (inode,
+    type, size, modification time; of the link and of what it leads to), which any edit, new
+    file, removal or relinking changes. Planning only decides which jobs run: every stage
+    checks its inputs again when it runs."""
+
+    def __init__(self, root: str | Path, path: str | Path) -> None:
+        self.root, self.path = Path(root), Path(path)
+        self._entries: dict[str, dict] = {}
+        self._seen: dict[str, PlannedInputs] = {}
+        self._changed = False
+        try:
+            doc = json.loads(self.path.read_text(encoding="utf-8"))
+            if doc.get("format") == PLAN_FORMAT and doc.get("root") == str(self.root):
+                self._entries = doc["motions"]
+        except (OSError, ValueError, AttributeError, KeyError):
+            pass
+
+    def planned(self, motion_id: str) -> PlannedInputs:
+        """The motion's planned inputs, from the cache while its watched paths are unchanged
+        (checked once per motion and instance: a plan sees one state of the folder)."""
+        if motion_id not in self._seen:
+            self._seen[motion_id] = self._plan(motion_id)
+        return self._seen[motion_id]
+
+    def _plan(self, motion_id: str) -> PlannedInputs:
+        entry = self._entries.get(motion_id)
+        if entry is not None:
+            watched = tuple(self.root / p for p in entry["watched"])
+            if entry["stamps"] == [_stamp(p) for p in watched]:
+                return PlannedInputs(
+                    files=tuple(self.root / p for p in entry["files"]),
+                    videos=tuple(self.root / p for p in entry["videos"]),
+                    definitions=tuple(self.root / p for p in entry["definitions"]),
+                    capture=entry["capture"], problem=entry["problem"], watched=watched)
+        spec = planned_inputs(self.root, motion_id)
+        self._entries[motion_id] = {
+            "files": self._names(spec.files), "videos": self._names(spec.videos),
+            "definitions": self._names(spec.definitions), "capture": spec.capture,
+            "problem": spec.problem, "watched": self._names(spec.watched),
+            "stamps": [_stamp(p) for p in spec.watched]}
+        self._changed = True
+        return spec
+
+    def save(self, motion_ids: Iterable[str]) -> None:
+        """Keep the entries of ``motion_ids`` (the motions planned) in the file, when any
+        entry changed."""
+        kept = {m: self._entries[m] for m in sorted(motion_ids) if m in self._entries}
+        if not self._changed and kept.keys() == self._entries.keys():
+            return
+        doc = {"format": PLAN_FORMAT, "root": str(self.root), "motions": kept}
+        write_atomic(self.path, json.dumps(doc, separators=(",", ":")) + "\n")
+        self._entries, self._changed = kept, False
+
+    def _names(self, paths: Iterable[Path]) -> list[str]:
+        """Paths as named below the root (as written, nothing resolved), others whole."""
+        prefix = f"{self.root}{os.sep}"
+        return [str(p)[len(prefix):] if str(p).startswith(prefix) else str(p) for p in paths]
+
+
+def _stamp(path: Path) -> list[int] | None:
+    """A path's status as planning depends on it: the link's and, for a link, its target's."""
+    try:
+        info = os.lstat(path)
+    except (OSError, ValueError):
+        return None
+    stamp = [info.st_ino, info.st_mode, info.st_size, info.st_mtime_ns]
+    if stat.S_ISLNK(info.st_mode):
+        try:
+            target = os.stat(path)
+            stamp += [target.st_ino, target.st_mode, target.st_size, target.st_mtime_ns]
+        except (OSError, ValueError):
+            stamp.append(-1)
+    return stamp
 
 
 def _status(path: Path) -> tuple[int, int] | None:

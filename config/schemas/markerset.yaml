@@ -37,6 +37,8 @@ properties:
               description: a landmark of the model (a marker of the KIT set, such as RKNE)
             shift:
               $ref: "#/$defs/offset"
+            weight:
+              $ref: "#/$defs/weight"
         - type: object
           additionalProperties: false
           required: [segment, offset]
@@ -47,8 +49,17 @@ properties:
               description: a segment of the MMM model (config/model/mmm.yaml), such as r_thigh
             offset:
               $ref: "#/$defs/offset"
+            weight:
+              $ref: "#/$defs/weight"
       description: a placement, {landmark, shift} or {segment, offset}
 $defs:
+  weight:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 10
+    description: >-
+      relative weight of the marker in the IK (default 1; a landmark's own weight): lower for a
+      marker whose placement varies between subjects, such as a thigh or shank wand marker
   offset:
     type: array
     minItems: 3

@@ -37,6 +37,8 @@ class Kinematics:
     marker_names: tuple[str, ...]
     marker_frames: tuple[int, ...]
     segment_frames: dict[str, int]
+    marker_weights: tuple[float, ...] = ()
+    """The markers' weights in the IK (Marker.weight), in marker order."""
 
     @property
     def nq(self) -> int:
@@ -137,7 +139,8 @@ def build(body: BodyModel, markers: MarkerSet | None = None) -> Kinematics:
         marker_names.append(marker.name)
 
     names = tuple(model.names[1:])
-    return Kinematics(body, model, names, tuple(marker_names), tuple(marker_frames), segment_frames)
+    return Kinematics(body, model, names, tuple(marker_names), tuple(marker_frames), segment_frames,
+                      tuple(m.weight for m in markers.markers) if markers else ())
 
 
 def marker_positions(kin: Kinematics, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:

@@ -47,13 +47,15 @@ def marker_set(set_id: str, doc: Mapping[str, Any], path: Path, model: BodyModel
                                          field=f"markers.{label}.landmark"))
                 continue
             offset = np.add(base.offset, spec.get("shift", (0.0, 0.0, 0.0)))
-            markers.append(Marker(label, base.segment, tuple(float(v) for v in offset)))
+            markers.append(Marker(label, base.segment, tuple(float(v) for v in offset),
+                                  float(spec.get("weight", base.weight))))
         elif spec["segment"] not in segments:
             errors.append(InputError(path, _unknown("segment of the MMM model", spec["segment"],
                                                     segments), field=f"markers.{label}.segment"))
         else:
             markers.append(Marker(label, spec["segment"],
-                                  tuple(float(v) for v in spec["offset"])))
+                                  tuple(float(v) for v in spec["offset"]),
+                                  float(spec.get("weight", 1.0))))
     if errors:
         raise DatasetError(errors)
     return MarkerSet(set_id, doc.get("description", ""), tuple(markers))

@@ -85,11 +85,14 @@ class Segment:
 
 @dataclass(frozen=True)
 class Marker:
-    """A virtual marker: segment and offset in the segment frame (fraction of body height)."""
+    """A virtual marker: segment and offset in the segment frame (fraction of body height), and
+    its relative weight in the IK (1 for a marker on a bony landmark; lower for one whose
+    placement varies between subjects, such as a thigh or shank wand marker)."""
 
     name: str
     segment: str
     offset: tuple[float, float, float]
+    weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -289,9 +292,12 @@ def _parse_marker_set(path: Path, model: BodyModel) -> MarkerSet:
     for label, spec in raw.get("markers", {}).items():
         if spec.get("segment") not in segments:
             raise ModelError(f"{path}: marker {label}: unknown segment {spec.get('segment')!r}")
-        markers.append(
-            Marker(str(label), spec["segment"], _vector(spec.get("offset"), f"{path}: {label}"))
-        )
+        weight = spec.get("weight", 1.0)
+        if not (isinstance(weight, (int, float)) and 0 < weight <= 10):
+            raise ModelError(f"{path}: marker {label}: expected a weight in (0, 10], found "
+                             f"{weight!r}")
+        markers.append(Marker(str(label), spec["segment"],
+                              _vector(spec.get("offset"), f"{path}: {label}"), float(weight)))
     if not markers:
         raise ModelError(f"{path}: marker set has no markers")
     return MarkerSet(

@@ -73,7 +73,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from motiondb.body import kinematics
-from motiondb.body.model import BodyModel, Marker, MarkerSet, load_model, scale
+from motiondb.body.model import BodyModel, MarkerSet, load_model, scale
 from motiondb.errors import MotionDBError
 from motiondb.recon.ik import IKOptions, Solver, active_coordinates, rigid_fit
 
@@ -212,7 +212,7 @@ def calibrated_model(
         delta = np.asarray(changes.get(marker.name, (0.0, 0.0, 0.0)), dtype=float)
         metres = calibrated.segment(marker.segment).marker_scale
         offset = np.asarray(marker.offset) + delta / metres
-        moved.append(Marker(marker.name, marker.segment, tuple(float(v) for v in offset)))
+        moved.append(replace(marker, offset=tuple(float(v) for v in offset)))
     description = f"{markers.description} (subject-calibrated)".strip()
     return calibrated, replace(markers, description=description, markers=tuple(moved))
 

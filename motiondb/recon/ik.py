@@ -117,7 +117,9 @@ class Solver:
         self.upper = kin.upper[self.active]
         # the root's angles are unbounded: warm starts keep them continuous over full turns
         self.lower[3:6], self.upper[3:6] = -np.inf, np.inf
-        self.weights = np.array([self.options.weights.get(n, 1.0) for n in kin.marker_names])
+        own = kin.marker_weights or (1.0,) * len(kin.marker_names)
+        self.weights = np.array([w * self.options.weights.get(n, 1.0)
+                                 for n, w in zip(kin.marker_names, own, strict=True)])
         self._sqrt_weights = np.sqrt(self.weights)
         names = [kin.coordinate_names[i] for i in self.active]
         self.trunk = np.array(

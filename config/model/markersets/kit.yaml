@@ -3,6 +3,12 @@
 # of the KIT database (figures from the MMMTools model, whose marker offsets are per-mille of body
 # height). The KIT protocol's three further markers are not named in the available sources and are
 # left out.
+# Weights: the thigh and shank markers (LTHI, RTHI, LTIP, RTIP) are placed by eye on the soft
+# tissue, and on KIT recordings they sit 2-7 cm from the model's placement in the same direction
+# for different subjects (under MMMTools' own fits); they are the markers that set hip and knee
+# axial rotation, so at full weight such a placement turns the hip instead (RHz 39 deg from
+# MMMTools on Pour_...2967, right knee at its limit). At 0.25 the other markers decide it
+# (README, Reconstruction: agreement with MMMTools).
 name: kit
 description: KIT Whole-Body Human Motion Database marker set (53 markers)
 markers:
@@ -27,8 +33,8 @@ markers:
   LMT5: {segment: l_midfoot, offset: [-0.036207, 0.042477, -0.012736]}
   LPSI: {segment: pelvis, offset: [-0.0275, -0.06, 0.034995]}
   LSHO: {segment: l_clavicle, offset: [-0.034049, -0.001136, 0.006389]}
-  LTHI: {segment: l_thigh, offset: [-0.03278, 0, -0.18372]}
-  LTIP: {segment: l_shank, offset: [-0.012833, 0.01892, -0.14216]}
+  LTHI: {segment: l_thigh, offset: [-0.03278, 0, -0.18372], weight: 0.25}
+  LTIP: {segment: l_shank, offset: [-0.012833, 0.01892, -0.14216], weight: 0.25}
   LTOE: {segment: l_toes, offset: [0.014186, 0.033744, -0.002442]}
   LUPA: {segment: l_upper_arm, offset: [-0.019869, 0.002644, -0.06147]}
   LWPS: {segment: l_forearm, offset: [-0.002499, -0.015999, -0.144832]}
@@ -51,8 +57,8 @@ markers:
   RMT5: {segment: r_midfoot, offset: [0.035024, 0.042653, -0.012785]}
   RPSI: {segment: pelvis, offset: [0.0275, -0.06, 0.034995]}
   RSHO: {segment: r_clavicle, offset: [0.034048, -0.001136, 0.006389]}
-  RTHI: {segment: r_thigh, offset: [0.03981, 0, -0.10454]}
-  RTIP: {segment: r_shank, offset: [0.012831, 0.01851, -0.06813]}
+  RTHI: {segment: r_thigh, offset: [0.03981, 0, -0.10454], weight: 0.25}
+  RTIP: {segment: r_shank, offset: [0.012831, 0.01851, -0.06813], weight: 0.25}
   RTOE: {segment: r_toes, offset: [-0.015387, 0.033752, -0.002499]}
   RUPA: {segment: r_upper_arm, offset: [0.019867, 0.002644, -0.06147]}
   RWPS: {segment: r_forearm, offset: [0.002313, -0.015999, -0.144832]}

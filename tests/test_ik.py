@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -219,8 +220,10 @@ def _fast_motion(kin, solver: Solver, frames: int, rate_hz: float) -> np.ndarray
 @pytest.mark.parametrize("height_m", [1.7, 1.8])  # the markers' subject is 1.7 m
 def test_predicted_warm_start_cuts_iterations_and_keeps_the_error(height_m: float) -> None:
     """Velocity prediction and carried damping against the previous pose, on a fast
-    motion with 0.5 mm noise; on a model 6 % too tall the residuals are large (real data)."""
-    marker_set = load_marker_sets()["kit"]
+    motion with 0.5 mm noise; on a model 6 % too tall the residuals are large (real data).
+    Every marker at weight 1: the warm start, not the set's weighting, is under test."""
+    kit = load_marker_sets()["kit"]
+    marker_set = replace(kit, markers=tuple(replace(m, weight=1.0) for m in kit.markers))
     truth_kin = build(scale(load_model(), 1.7, 65.0), marker_set)
     kin = build(scale(load_model(), height_m, 65.0), marker_set)
     truth = _fast_motion(truth_kin, Solver(truth_kin), 60, 100.0)

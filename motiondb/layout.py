@@ -60,6 +60,7 @@ PER_MOTION_TABLES: dict[str, str] = {
     "object_poses": "reconstruct",
     "subject_calibration": "reconstruct",
     "com": "analysis",
+    "joint_positions": "analysis",
     "angular_momentum": "analysis",
     "contacts": "analysis",
     "support_poses": "analysis",

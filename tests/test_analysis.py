@@ -303,3 +303,25 @@ def test_against_mmmtools_stored_com_and_angular_momentum(shared_data: Path) -> 
     assert ((ratio > 400) & (ratio < 2500)).all(), ratio  # ×1000: 10⁻³ kg·m²/s, plus noise
     correlation = [np.corrcoef(ours[:, i], stored[:, i])[0, 1] for i in range(3)]
     assert correlation[0] > 0.3 and correlation[1] > 0.3 and correlation[2] < -0.3, correlation
+
+
+def test_joint_positions_are_the_segment_origins(walk) -> None:
+    """Joint centres: the pelvis at the root, each child at its segment's origin from its
+    parent's (the scaled model's lengths), on the ground truth walk."""
+    take, out = walk
+    body = take.subjects[0].kin.body
+    q = take.subjects[0].synthesis.q
+    positions = out["joint_positions"].to_pandas()
+    joints = dict(zip(positions.segment, positions.joint, strict=False))
+    assert joints["pelvis"] == "root" and joints["l_shank"] == "LK" and joints["r_thigh"] == "RH"
+    assert not positions.segment.str.contains("index|thumb|eye").any()
+    xyz = {s: g.sort_values("frame")[["x_m", "y_m", "z_m"]].to_numpy()
+           for s, g in positions.groupby("segment")}
+    assert len(xyz) == 23 and all(len(v) == len(q) for v in xyz.values())
+    assert np.allclose(xyz["pelvis"], q[:, :3], atol=1e-12)
+    for child in ("l_shank", "r_shank", "l_thigh", "l_forearm", "head"):
+        segment = body.segment(child)
+        distance = np.linalg.norm(xyz[child] - xyz[segment.parent], axis=1)
+        assert np.allclose(distance, np.linalg.norm(segment.origin), atol=1e-9), child
+    knee, ankle = xyz["l_shank"], xyz["l_hindfoot"]
+    assert (knee[:, 2] > ankle[:, 2]).all() and (ankle[:, 2] > 0).all()  # z up, above the floor

@@ -1,5 +1,5 @@
-"""The analysis tables of one reconstructed motion: com, angular_momentum, contacts and
-support_poses (schemas in :mod:`motiondb.db.tables`, computations in
+"""The analysis tables of one reconstructed motion: joint_positions, com, angular_momentum,
+contacts and support_poses (schemas in :mod:`motiondb.db.tables`, computations in
 :mod:`motiondb.analysis.mechanics`).
 
 Each subject is analysed on the model its reconstruction used (scaled to height and mass, and
@@ -19,7 +19,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from motiondb.analysis import mechanics
-from motiondb.body.kinematics import Kinematics, build
+from motiondb.body.kinematics import Kinematics, build, segment_origins
 from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, BodyModel
 from motiondb.db import tables
 from motiondb.formats.mmm import MMMMotion
@@ -36,6 +36,8 @@ class SubjectAnalysis:
 
     subject_id: str
     times: np.ndarray
+    joints: tuple[tuple[str, str], ...]  # (segment, joint) of each column of joint_positions_m
+    joint_positions_m: np.ndarray  # (n, len(joints), 3) segment origins in the lab frame
     dynamics: mechanics.Dynamics
     contacts: mechanics.Contacts
     margin_m: np.ndarray
@@ -95,19 +97,47 @@ def analyse_subject(
     boxes: Sequence[mechanics.Box],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
 ) -> SubjectAnalysis:
-    """CoM, angular momentum, contacts, support margin and phases of one subject."""
+    """Joint centres, CoM, angular momentum, contacts, support margin and phases of one
+    subject."""
     v = mechanics.joint_velocities(q, rate_hz, options.smoothing_s)
     data = kin.new_data()  # scratch data, made once (tens of ms for the MMM model)
+    joints = joint_centres(kin.body)
+    positions = segment_origins(kin, q, [segment for segment, _ in joints], data)
     dyn = mechanics.dynamics(kin, q, v, data)
     contacts = mechanics.detect_contacts(mechanics.contact_points(kin, q, data), boxes, rate_hz,
                                          options)
     margin = mechanics.support_margin(dyn.com_m, contacts.support_points)
     phases = mechanics.support_phases(contacts, np.isfinite(q).all(axis=1))
-    return SubjectAnalysis(subject_id, times, dyn, contacts, margin, phases)
+    return SubjectAnalysis(subject_id, times, joints, positions, dyn, contacts, margin, phases)
+
+
+def joint_centres(body: BodyModel) -> tuple[tuple[str, str], ...]:
+    """(segment, joint) of the joint centres the analysis reports: every segment moved by the
+    joints the markers fit (body.joint_set("markers"): no fingers, no eyes), and the pelvis
+    as the root; the joint is named after its coordinates (BPx, BPz, BPy: BP; LKx: LK)."""
+    fitted = set(body.joint_set("markers"))
+    found = []
+    for segment in body.segments:
+        names = [j.name for j in segment.joints]
+        if not names:
+            if segment.parent is None:
+                found.append((segment.name, "root"))
+        elif set(names) <= fitted:
+            found.append((segment.name, _joint_name(names)))
+    return tuple(found)
+
+
+def _joint_name(coordinates: Sequence[str]) -> str:
+    """A joint's name from its coordinates: their common prefix without an axis letter."""
+    prefix = coordinates[0]
+    for name in coordinates[1:]:
+        while not name.startswith(prefix):
+            prefix = prefix[:-1]
+    return prefix[:-1] if len(prefix) > 1 and prefix[-1] in "xyz" else prefix
 
 
 def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> dict[str, pa.Table]:
-    """The four analysis tables of one subject."""
+    """The analysis tables of one subject."""
     n = len(result.times)
     frames = np.arange(n, dtype=np.int32)
     base = {
@@ -116,6 +146,21 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
         "frame": frames,
         "time_s": result.times,
     }
+    joints = result.joints
+    k = len(joints)
+    xyz = result.joint_positions_m.reshape(n * k, 3)
+    positions = tables.to_arrow(
+        "joint_positions",
+        {
+            "motion_id": [motion_id] * (n * k),
+            "subject_id": [result.subject_id] * (n * k),
+            "frame": np.repeat(frames, k),
+            "time_s": np.repeat(result.times, k),
+            "segment": [segment for segment, _ in joints] * n,
+            "joint": [joint for _, joint in joints] * n,
+            **{f"{a}_m": xyz[:, i] for i, a in enumerate("xyz")},
+        },
+    )
     dyn = result.dynamics
     com = tables.to_arrow(
         "com",
@@ -168,8 +213,8 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
             "previous_support": [x.previous for x in p],
         },
     )
-    return {"com": com, "angular_momentum": momentum, "contacts": contacts,
-            "support_poses": poses}
+    return {"joint_positions": positions, "com": com, "angular_momentum": momentum,
+            "contacts": contacts, "support_poses": poses}
 
 
 def analyse_motion(

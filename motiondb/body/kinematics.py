@@ -11,6 +11,7 @@ The model is immutable; pinocchio ``Data`` is scratch memory: pass one to avoid 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,6 +151,20 @@ def marker_positions(kin: Kinematics, q: np.ndarray, data: pin.Data | None = Non
     return np.array(
         [pin.updateFramePlacement(kin.model, data, f).translation for f in kin.marker_frames]
     )
+
+
+def segment_origins(kin: Kinematics, q: np.ndarray, segments: Sequence[str],
+                    data: pin.Data | None = None) -> np.ndarray:
+    """World positions (n, len(segments), 3) in metres of the ``segments``' origins (their
+    joint centres) for each configuration of ``q`` (n, nq); NaN rows where ``q`` is not."""
+    data = data or kin.new_data()
+    joints = [kin.model.frames[kin.segment_frames[s]].parentJoint for s in segments]
+    out = np.full((len(q), len(segments), 3), np.nan)
+    for k, row in enumerate(q):
+        if np.isfinite(row).all():
+            pin.forwardKinematics(kin.model, data, row)
+            out[k] = [data.oMi[j].translation for j in joints]
+    return out
 
 
 def marker_jacobian(kin: Kinematics, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:

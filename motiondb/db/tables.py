@@ -458,6 +458,25 @@ TABLES = {
             ),
         ),
         Table(
+            "joint_positions",
+            "Joint centres per frame in the lab frame: the origin of each body segment (the hip "
+            "for the thigh, the knee for the shank, the root for the pelvis), fingers and eyes "
+            "left out; what motion-generation datasets derive from MMM motions.",
+            ("motion_id", "subject_id", "frame", "segment"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                _c("segment", _S, "MMM segment whose origin this is (pelvis, l_thigh, ...)",
+                   False),
+                _c("joint", _S, "the joint at that origin (BP, LH, LK, ...; root for the pelvis)",
+                   False),
+                *(_c(f"{a}_m", _F, f"position {a} in the lab frame, m; NaN where not fitted")
+                  for a in "xyz"),
+            ),
+        ),
+        Table(
             "angular_momentum",
             "Whole-body angular momentum about the CoM per frame, "
             "L = Σ mᵢ (rᵢ − r_CoM) × (ṙᵢ − ṙ_CoM) + Iᵢ ωᵢ, in lab-frame axes.",

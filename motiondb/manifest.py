@@ -26,7 +26,7 @@ from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.layout import raw_motion_file
 
-MANIFEST_FORMAT = 2
+MANIFEST_FORMAT = 3
 
 Vector = tuple[float, float, float]
 
@@ -81,13 +81,14 @@ class ObjectMarker:
 @dataclass(frozen=True)
 class ObjectEntry:
     """An object of the motion: its marker layout, label prefix, kind, and for environment
-    elements the bounds (low, high corner) of its mesh's vertices."""
+    elements the bounds (low, high corner) of each connected part of its mesh (object frame,
+    m; motiondb.formats.obj.part_bounds): its support surfaces."""
 
     id: str
     kind: str
     markers: tuple[ObjectMarker, ...]
     prefix: str = ""
-    mesh_bounds_m: tuple[Vector, Vector] | None = None
+    mesh_parts_m: tuple[tuple[Vector, Vector], ...] = ()
     n_markers: int | None = None
 
 

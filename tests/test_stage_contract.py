@@ -109,7 +109,7 @@ def test_a_manifest_round_trips(tmp_path: Path) -> None:
         subjects=(SubjectEntry("s01", 1.7, 65.5, "gait", "S:", None, "raw/markersets/gait.yaml",
                                {"markers": {"A": {"landmark": "C7"}}}, "gait", 1),),
         objects=(ObjectEntry("stairs", "environment", (ObjectMarker("m1", (0.1, 0.2, 0.3)),),
-                             mesh_bounds_m=((0.0, 0.0, 0.0), (1.0, 2.0, 0.5)), n_markers=1),),
+                             mesh_parts_m=(((0.0, 0.0, 0.0), (1.0, 2.0, 0.5)),), n_markers=1),),
         files=(c3d,), rate_hz=100.0, n_frames=600, duration_s=6.0,
         videos=(VideoEntry("cam.mp4", "cam", "h264", 320, 240, 25.0, 150, 6.0, 0.0, True),),
         analog_units=("N",), rows={"markers": 10}, withheld=({"path": "raw/x", "sha256": "0"},))

@@ -66,12 +66,12 @@ def configurations(
 
 
 def environment_boxes(
-    object_poses: pa.Table, meshes: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    object_poses: pa.Table, meshes: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]],
     n_frames: int,
 ) -> list[mechanics.Box]:
     """Support boxes of the environment objects (``meshes``: object id → bounds (low, high) of
-    its mesh's vertices) posed per frame by the reconstructed object poses (NaN frames: not
-    tracked)."""
+    each connected part of its mesh, e.g. each step of a staircase) posed per frame by the
+    reconstructed object poses (NaN frames: not tracked)."""
     boxes = []
     for object_id in sorted(meshes):
         rows = object_poses.filter(pc.equal(object_poses["object_id"], object_id))
@@ -83,8 +83,9 @@ def environment_boxes(
             if np.isfinite(rpy).all():
                 rotation[frame] = pin.rpy.rpyToMatrix(*rpy)
                 translation[frame] = (rows["x_m"][k], rows["y_m"][k], rows["z_m"][k])
-        centre, half = mechanics.mesh_box(*meshes[object_id])
-        boxes.append(mechanics.Box(object_id, centre, half, rotation, translation))
+        for low, high in meshes[object_id]:
+            centre, half = mechanics.mesh_box(low, high)
+            boxes.append(mechanics.Box(object_id, centre, half, rotation, translation))
     return boxes
 
 
@@ -223,12 +224,12 @@ def analyse_motion(
     n_frames: int,
     reconstruction: Mapping[str, pa.Table],
     models: Mapping[str, BodyModel],
-    meshes: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    meshes: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
 ) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
     """All analysis tables of one motion of ``n_frames`` frames at ``rate_hz`` from its
     reconstruction tables (``root_poses``, ``joint_angles``, ``object_poses``), its subjects'
-    models and the bounds of its environment meshes (object id → (low, high))."""
+    models and the bounds of its environment meshes' parts (object id → [(low, high), ...])."""
     empty = {name: tables.empty(name) for name in ANALYSIS_TABLES}
     if reconstruction["root_poses"].num_rows == 0:
         return empty, []
@@ -259,7 +260,7 @@ def analyse(
         return {name: tables.empty(name) for name in ANALYSIS_TABLES}, []
     models = {s.id: subject_model(s.height_m, s.mass_kg, reconstruction["subject_calibration"],
                                   s.id) for s in manifest.subjects}
-    meshes = {o.id: o.mesh_bounds_m for o in manifest.objects if o.mesh_bounds_m is not None}
+    meshes = {o.id: o.mesh_parts_m for o in manifest.objects if o.mesh_parts_m}
     return analyse_motion(manifest.motion_id, float(manifest.rate_hz), int(manifest.n_frames),
                           reconstruction, models, meshes, options)
 

@@ -22,7 +22,7 @@ from motiondb.db import tables
 from motiondb.errors import InputError
 from motiondb.files import sha256
 from motiondb.formats import c3d
-from motiondb.formats.obj import read_obj_vertices
+from motiondb.formats.obj import part_bounds, read_obj
 from motiondb.layout import raw_motion_file, raw_path, stage_tables
 from motiondb.manifest import (
     FileEntry,
@@ -419,14 +419,13 @@ def _known(root: Path, spec: MotionSpec, subject: Callable[[str], Subject],
     objects = []
     for o in spec.objects:
         model = object_model(o.id)
-        bounds = None
+        parts = ()
         if model.kind == "environment":
-            vertices = read_obj_vertices(str(model.mesh_source))
-            bounds = (tuple(vertices.min(axis=0).tolist()), tuple(vertices.max(axis=0).tolist()))
+            parts = tuple(part_bounds(*read_obj(str(model.mesh_source))))
         objects.append(ObjectEntry(
             o.id, model.kind,
             tuple(ObjectMarker(m.name, tuple(m.position_m)) for m in model.markers),
-            o.prefix, bounds))
+            o.prefix, parts))
     return Manifest(
         spec.id, "ok", raw_root=str(root), date=spec.date.isoformat(),
         institution=spec.institution, project=spec.project,

@@ -163,9 +163,9 @@ OBJECTS = {
             "stairs4": (0.5, 0.9, 0.60),
             "stairs5": (0.3, 0.3, 0.30),
         },
-        ("box", (1.0, 2.0, 0.60)),
+        ("steps", (1.0, 0.3, 0.15, 4, 1.1)),
         None,
-        "four steps of 0.15 m rise, 0.3 m run",
+        "four steps of 0.15 m rise, 0.3 m run, a block each",
     ),
     "beam": ObjectModel(
         "beam",
@@ -786,15 +786,33 @@ def _yaml(data: object) -> str:
     return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
 
 
+def _boxes(corners: Sequence[tuple[Sequence[float], Sequence[float]]]):
+    """Vertices and faces (1-based) of boxes between (low, high) corners."""
+    vertices, faces = [], []
+    for low, high in corners:
+        first = len(vertices)
+        vertices += [(x, y, z) for z in (low[2], high[2]) for y in (low[1], high[1])
+                     for x in (low[0], high[0])]
+        faces += [tuple(first + i for i in face) for face in
+                  ((1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5),
+                   (2, 6, 8, 4))]
+    return vertices, faces
+
+
 def _mesh_obj(shape: tuple[str, tuple[float, ...]], segments: int = 24) -> str:
-    """Wavefront OBJ of a box (sx, sy, sz; base at z = 0, centred) or a cylinder (r, h)."""
+    """Wavefront OBJ of a box (sx, sy, sz; base at z = 0, centred), a flight of steps (width,
+    run, rise, count, depth of the top step; a block per step, rising along y from y = 0) or a
+    cylinder (r, h)."""
     kind, size = shape
     if kind == "box":
         sx, sy_, sz = size
-        vertices = [
-            (x * sx / 2, y * sy_ / 2, z * sz) for z in (0, 1) for y in (-1, 1) for x in (-1, 1)
-        ]
-        faces = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+        vertices, faces = _boxes([((-sx / 2, -sy_ / 2, 0.0), (sx / 2, sy_ / 2, sz))])
+    elif kind == "steps":
+        width, run, rise, count, top = size
+        vertices, faces = _boxes([
+            ((-width / 2, run * k, 0.0),
+             (width / 2, run * k + (top if k == count - 1 else run), rise * (k + 1)))
+            for k in range(int(count))])
     else:
         radius, height = size
         angles = 2 * np.pi * np.arange(segments) / segments

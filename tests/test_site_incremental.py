@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import re
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from conftest import project_files
 
 from bench.site import _index, write_synthetic
 from motiondb.db import tables
@@ -21,6 +23,14 @@ from motiondb.web.site import BuildReport, build_site, environment, one_down, st
 
 MOTIONS = 121
 PAGE = 10
+
+
+@pytest.fixture(autouse=True)
+def _project_files_held() -> Iterator[None]:
+    """A build is keyed by the reference model among others: no other test may edit it between
+    two builds of a test (the edit test of test_workflow holds the lock exclusively)."""
+    with project_files():
+        yield
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ once. A results folder holds::
     site.state.json                  the site build's state (what each file was made from)
     planning.state.json              what planning found each motion reads, and when
     reports/privacy.state.json       the table files the gate found clean, and under what
+    reports/tables.state.json        the key each motion's rows of the dataset tables came from
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
 
@@ -223,6 +224,12 @@ class Layout:
     def planning_state(self) -> Path:
         """What planning found each motion reads (motiondb.raw.planning.PlanCache)."""
         return self.root / "planning.state.json"
+
+    @property
+    def tables_state(self) -> Path:
+        """The key each motion's rows of the dataset tables were made from (motiondb.db.catalog
+        .motion_key; local)."""
+        return self.report("tables.state.json")
 
     @property
     def privacy_state(self) -> Path:

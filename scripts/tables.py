@@ -14,7 +14,12 @@ from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
 from motiondb.jobs.batches import read_records
 from motiondb.jobs.describe import read_descriptions
-from motiondb.jobs.tables import read_unreadable, remove_stale_parts
+from motiondb.jobs.tables import (
+    read_known_rows,
+    read_unreadable,
+    remove_stale_parts,
+    write_known_keys,
+)
 from motiondb.layout import FILE_TABLES, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
@@ -25,12 +30,13 @@ layout = Layout(snakemake.config["results"])  # noqa: F821
 runs = {stage: read_records(inputs[stage]) for stage in STAGES}
 fit_summary = pa.concat_tables([pq.read_table(p) for p in inputs.fit_summary]) \
     if inputs.fit_summary else tables.empty("fit_summary")
-built, failures = build_tables(params.raw, layout.root, load_dataset_info(params.raw), runs,
-                               read_descriptions(inputs.descriptions),
-                               read_unreadable(inputs.part_records), fit_summary,
-                               load_tree(inputs.taxonomy))
+built, failures, keys = build_tables(
+    params.raw, layout.root, load_dataset_info(params.raw), runs,
+    read_descriptions(inputs.descriptions), read_unreadable(inputs.part_records), fit_summary,
+    load_tree(inputs.taxonomy), read_known_rows(layout))
 for name, path in zip(FILE_TABLES, output.tables, strict=True):
     tables.write_table(path, built[name])
+write_known_keys(layout, keys)  # after the tables: a key never vouches for rows not written
 for path in remove_stale_parts(layout, params.batches):
     log.info("removed the part of a batch no longer planned: %s", path)
 motions = built["motions"].to_pylist()

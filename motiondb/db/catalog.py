@@ -7,13 +7,14 @@ table lists every file with its visibility so that later stages publish only pub
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pyarrow as pa
 
 from motiondb.db import tables
 from motiondb.errors import InputError
-from motiondb.jobs.batches import MotionRun
+from motiondb.jobs.batches import MotionRun, fingerprint
 from motiondb.layout import (
     DESCRIBE,
     METADATA_TABLES,
@@ -221,6 +222,37 @@ def _motion_failure(motion_id: str, error: str) -> tuple[Manifest, list[StageSta
     return Manifest(motion_id, "failed", error), [status]
 
 
+MOTION_TABLES = METADATA_TABLES[METADATA_TABLES.index("motions"):]
+"""The tables made motion by motion (their rows of a motion are kept between builds by key)."""
+
+
+@dataclass(frozen=True)
+class KnownRows:
+    """What the last build made: each motion's key (:func:`motion_key`) and its rows of the
+    MOTION_TABLES (table -> rows)."""
+
+    keys: Mapping[str, str] = field(default_factory=dict)
+    rows: Mapping[str, Mapping[str, list[dict]]] = field(default_factory=dict)
+
+
+def known_rows(keys: Mapping[str, str], built: Mapping[str, pa.Table]) -> KnownRows:
+    """The last build's rows by motion from its MOTION_TABLES ``built`` and its ``keys``."""
+    rows: dict[str, dict[str, list[dict]]] = {}
+    for name in MOTION_TABLES:
+        for row in built[name].to_pylist():
+            rows.setdefault(row["motion_id"], {}).setdefault(name, []).append(row)
+    return KnownRows(dict(keys), rows)
+
+
+def motion_key(motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
+               description: Description, unreadable: str | None) -> str:
+    """What a motion's rows are made from: its stages' runs (status, fingerprint and the
+    SHA-256 of every file each wrote: manifest, statuses, per-motion tables), its description
+    and why its results could not be read back (MotionDB's version included)."""
+    return fingerprint("tables", [runs[stage].get(motion_id) for stage in STAGES], description,
+                       unreadable)
+
+
 def build_tables(
     raw_root: str | Path,
     results_root: str | Path,
@@ -230,7 +262,8 @@ def build_tables(
     unreadable: Mapping[str, str],
     fit_summary: pa.Table,
     tree: Tree,
-) -> tuple[dict[str, pa.Table], list[dict]]:
+    known: KnownRows | None = None,
+) -> tuple[dict[str, pa.Table], list[dict], dict[str, str]]:
     """The dataset tables made from metadata (METADATA_TABLES and fit_quality) and the list of
     failures (motion id or None, stage, error).
 
@@ -239,7 +272,9 @@ def build_tables(
     that motion's failure). ``unreadable``: motions whose per-motion tables the part jobs could not
     read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
     motion whose manifest or statuses cannot be read back is that motion's failure; the others
-    are unaffected. Memory: the metadata rows of all motions, no frame data.
+    are unaffected. ``known``: the last build's rows, reused for each motion whose key is
+    unchanged (its files are not read again). Returns the tables, the failures and each motion's
+    key. Memory: the metadata rows of all motions, no frame data.
     """
     raw_root, layout = Path(raw_root), Layout(results_root)
     definitions = definition_files(raw_root)  # as the loader lists them
@@ -257,37 +292,47 @@ def build_tables(
         except InputError as exc:
             failures.append({"motion_id": None, "stage": "metadata", "error": str(exc)})
     out = _metadata_tables(info, subjects, objects)
+    known = known or KnownRows()
     collected: dict[str, list[dict]] = {}
+    keys = {}
     for motion_id in sorted(runs[STAGES[0]]):
         description = descriptions.get(motion_id) or Description(
             motion_id, "failed", "no description was recorded: rerun the workflow")
-        try:
-            if motion_id in unreadable:
-                raise InputError(layout.motion_dir(motion_id), unreadable[motion_id])
-            manifest = read_manifest(layout.manifest(motion_id))
-            stages = [read_status(layout.status(motion_id, stage)) for stage in STAGES]
-            published = {
-                name: (layout.motion_table(motion_id, name),
-                       runs[owner][motion_id].outputs[f"{name}.parquet"])
-                for name, owner in PER_MOTION_TABLES.items()
-            }
-            rows = _motion_rows(manifest, description, stages, layout, published)
-        except (OSError, ValueError, KeyError, TypeError, InputError) as exc:
-            message = str(exc) if motion_id in unreadable else (
-                f"results cannot be read back: {exc}")
-            manifest, stages = _motion_failure(motion_id, message)
-            rows = _motion_rows(manifest, description, stages, layout, {})
+        key = keys[motion_id] = motion_key(motion_id, runs, description,
+                                           unreadable.get(motion_id))
+        if known.keys.get(motion_id) == key and motion_id in known.rows:
+            rows = {name: known.rows[motion_id].get(name, []) for name in MOTION_TABLES}
+        else:
+            rows = _built_rows(layout, motion_id, runs, description, unreadable)
         for name, table_rows in rows.items():
             collected.setdefault(name, []).extend(table_rows)
-        failures += [{"motion_id": s.motion_id, "stage": s.stage, "error": s.error}
-                     for s in stages if s.status == "failed"]
-        if description.status == "failed":
-            failures.append({"motion_id": motion_id, "stage": DESCRIBE,
-                             "error": description.error})
-    for name in METADATA_TABLES[METADATA_TABLES.index("motions"):]:
+        failures += [{"motion_id": motion_id, "stage": r["stage"], "error": r["error"]}
+                     for r in rows["motion_stages"] if r["status"] == "failed"]
+    for name in MOTION_TABLES:
         out[name] = _rows(name, collected.get(name, []))
     out["fit_quality"] = fit_quality(fit_summary, out["motion_tags"], tree)
-    return out, failures
+    return out, failures, keys
+
+
+def _built_rows(layout: Layout, motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
+                description: Description, unreadable: Mapping[str, str]) -> dict[str, list[dict]]:
+    """One motion's rows of the MOTION_TABLES from its manifest, statuses and records."""
+    try:
+        if motion_id in unreadable:
+            raise InputError(layout.motion_dir(motion_id), unreadable[motion_id])
+        manifest = read_manifest(layout.manifest(motion_id))
+        stages = [read_status(layout.status(motion_id, stage)) for stage in STAGES]
+        published = {
+            name: (layout.motion_table(motion_id, name),
+                   runs[owner][motion_id].outputs[f"{name}.parquet"])
+            for name, owner in PER_MOTION_TABLES.items()
+        }
+        return _motion_rows(manifest, description, stages, layout, published)
+    except (OSError, ValueError, KeyError, TypeError, InputError) as exc:
+        message = str(exc) if motion_id in unreadable else (
+            f"results cannot be read back: {exc}")
+        manifest, stages = _motion_failure(motion_id, message)
+        return _motion_rows(manifest, description, stages, layout, {})
 
 
 def motion_category(node_ids: Sequence[str], tree: Tree) -> str:

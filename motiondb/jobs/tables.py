@@ -18,6 +18,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.db import tables
+from motiondb.db.catalog import MOTION_TABLES, KnownRows, known_rows
 from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.layout import DERIVED_PREFIX, PARTITIONED, Layout
@@ -114,3 +115,26 @@ def remove_stale_parts(layout: Layout, batches: Sequence[str]) -> list[Path]:
                 path.unlink()
                 removed.append(path)
     return removed
+
+
+KNOWN_FORMAT = 1
+
+
+def read_known_rows(layout: Layout) -> KnownRows:
+    """What the last tables job made (motiondb.db.catalog.KnownRows): its keys and its tables
+    of motion rows; nothing when either is missing or unreadable (every motion is read)."""
+    try:
+        doc = json.loads(layout.tables_state.read_text(encoding="utf-8"))
+        if doc.get("format") != KNOWN_FORMAT:
+            return KnownRows()
+        built = {name: pq.read_table(layout.table(name)) for name in MOTION_TABLES}
+        return known_rows(doc["motions"], built)
+    except (OSError, ValueError, KeyError, TypeError, pa.ArrowException):
+        return KnownRows()
+
+
+def write_known_keys(layout: Layout, keys: dict[str, str]) -> None:
+    """Keep each motion's key for the next tables job (local, never published)."""
+    write_atomic(layout.tables_state, json.dumps({"format": KNOWN_FORMAT,
+                                                  "motions": dict(sorted(keys.items()))},
+                                                 separators=(",", ":")) + "\n")

@@ -1,0 +1,57 @@
+"""The dataset tables reuse the last build's rows of every motion whose key is unchanged."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from motiondb.db import catalog
+from motiondb.db.catalog import MOTION_TABLES, build_tables, known_rows
+from motiondb.jobs.batches import read_records
+from motiondb.jobs.describe import read_descriptions
+from motiondb.layout import DESCRIBE, STAGES, Layout
+from motiondb.raw.loader import load_dataset_info
+from motiondb.taxonomy import load_tree
+
+
+@pytest.fixture(scope="module")
+def inputs(workflow_results: Path) -> dict:
+    layout = Layout(workflow_results)
+    batches = sorted(p.stem for p in (workflow_results / "batches" / "ingest").glob("*.json"))
+    raw = workflow_results / "sample"
+    return {
+        "raw_root": raw, "results_root": workflow_results, "info": load_dataset_info(raw),
+        "runs": {s: read_records([layout.batch_record(s, b) for b in batches]) for s in STAGES},
+        "descriptions": read_descriptions([layout.batch_record(DESCRIBE, b) for b in batches]),
+        "unreadable": {},
+        "fit_summary": pa.concat_tables([pq.read_table(layout.table_part("fit_summary", b))
+                                         for b in batches]),
+        "tree": load_tree(),
+    }
+
+
+def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+    cold, failures, keys = build_tables(**inputs)
+    edited = dict(inputs["descriptions"])
+    edited["walk_fast"] = replace(edited["walk_fast"], comment="Edited comment.")
+    built = []
+    original = catalog._built_rows
+    monkeypatch.setattr(catalog, "_built_rows",
+                        lambda layout, motion, *a: built.append(motion) or original(layout,
+                                                                                    motion, *a))
+    again, again_failures, again_keys = build_tables(
+        **inputs, known=known_rows(keys, {n: cold[n] for n in MOTION_TABLES}))
+    assert built == [] and again_keys == keys and again_failures == failures
+    assert all(again[n].equals(cold[n]) for n in cold)
+    warm, _, warm_keys = build_tables(**{**inputs, "descriptions": edited},
+                                      known=known_rows(keys, cold))
+    assert built == ["walk_fast"] and warm_keys["walk_fast"] != keys["walk_fast"]
+    monkeypatch.setattr(catalog, "_built_rows", original)
+    fresh, _, _ = build_tables(**{**inputs, "descriptions": edited})
+    assert all(warm[n].equals(fresh[n]) for n in fresh)
+    comments = fresh["motions"].to_pandas().set_index("motion_id").comment
+    assert comments["walk_fast"] == "Edited comment."

@@ -113,6 +113,8 @@ import sys
 from pathlib import Path
 
 from motiondb.db.index import contents
+from motiondb.layout import Layout
+from motiondb.web.site import state_path
 
 out = Path(sys.argv[1])
 times = dict(line.split() for line in (out / "times").read_text().splitlines())
@@ -123,7 +125,9 @@ jobs = (out / "cluster" / "jobs.log").read_text().splitlines()
 print(f"SLURM jobs of the workflow: {sum('Name=hostname ' not in job for job in jobs)}")
 skip = {"logs", "benchmarks", ".motiondb.lock"}
 # The incremental builds' own state names local paths and times: not compared.
-local_state = {Path("reports/privacy.state.json"), Path("site.state.json")}
+state = Layout(".")
+local_state = {Path(p) for p in (state.privacy_state, state.planning_state, state.tables_state,
+                                 state_path(state.site))}
 
 
 def reuse_record(path: Path) -> object:

@@ -28,7 +28,7 @@ log = configure_logging(snakemake)  # noqa: F821
 inputs, params, output = snakemake.input, snakemake.params, snakemake.output  # noqa: F821
 layout = Layout(snakemake.config["results"])  # noqa: F821
 runs = {stage: read_records(inputs[stage]) for stage in STAGES}
-fit_summary = pa.concat_tables([pq.read_table(p) for p in inputs.fit_summary]) \
+fit_summary = pa.concat_tables([pq.ParquetFile(p).read() for p in inputs.fit_summary]) \
     if inputs.fit_summary else tables.empty("fit_summary")
 built, failures, keys = build_tables(
     params.raw, layout.root, load_dataset_info(params.raw), runs,

@@ -249,8 +249,10 @@ def motion_key(motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
     """What a motion's rows are made from: its stages' runs (status, fingerprint and the
     SHA-256 of every file each wrote: manifest, statuses, per-motion tables), its description
     and why its results could not be read back (MotionDB's version included)."""
-    return fingerprint("tables", [runs[stage].get(motion_id) for stage in STAGES], description,
-                       unreadable)
+    stages = [runs[stage].get(motion_id) for stage in STAGES]
+    return fingerprint("tables", [r and [r.status, r.fingerprint, r.outputs] for r in stages],
+                       [description.status, description.error, description.tags,
+                        description.comment], unreadable)
 
 
 def build_tables(

@@ -101,12 +101,13 @@ def wait_for(condition: Callable[[], bool], seconds: float = 300.0) -> None:
 def published(results: Path) -> dict[str, bytes]:
     """The bytes of every published output of a results folder (the index aside: its bytes
     differ between builds, compare :func:`motiondb.db.index.contents`), by relative path: the
-    tables and their parts, the site, the MMM files and the reports (the privacy gate's local
-    state aside: it names local paths, like the manifests)."""
-    local = Layout(results).privacy_state
+    tables and their parts, the site, the MMM files and the reports (the privacy gate's and the
+    tables' local states aside: they name local paths and times, like the manifests)."""
+    layout = Layout(results)
+    local = {layout.privacy_state, layout.tables_state}
     files = [*(results / "tables").rglob("*.parquet"), *(results / "site").rglob("*"),
              *(results / "motions").glob("*/motion.xml"), *(results / "reports").glob("*")]
     return {p.relative_to(results).as_posix(): p.read_bytes() for p in files
-            if p.is_file() and p != local}
+            if p.is_file() and p not in local}
 
 

@@ -25,8 +25,12 @@ def shared_data() -> Path:
 
 
 def _snakemake_command() -> list[str]:
-    """The workflow's command line (the environment's Snakemake)."""
-    return [str(Path(sys.executable).parent / "snakemake")]
+    """The workflow's command line (the environment's Snakemake), without Snakemake's lock of
+    the working folder: the test session runs several workflows in this checkout at once, each
+    into its own results folder (which MotionDB's own lock guards), and a run that ends removes
+    the lock folder of all (Snakemake's unlock deletes .snakemake/locks/), so another run that
+    is about to lock fails."""
+    return [str(Path(sys.executable).parent / "snakemake"), "--nolock"]
 
 
 def snakemake(*args: str, cwd: Path | None = None,

@@ -72,10 +72,12 @@ def checkout(dest: Path) -> Path:
 BATCHES = 2  # batches of the hostile lab's runs: fewer jobs for its five short motions
 
 
-def workflow_command(raw: Path, results: Path) -> list[str]:
-    """The workflow on the hostile lab, calibration switched on from the command line."""
-    return [str(Path(sys.executable).parent / "snakemake"), "--config", f"raw={raw}",
-            f"results={results}", 'ik={"calibrate": true}', f"jobs={{batches: {BATCHES}}}"]
+def workflow_command(raw: Path, results: Path, lock: bool = False) -> list[str]:
+    """The workflow on the hostile lab, calibration switched on from the command line; without
+    Snakemake's lock of the working folder unless ``lock`` (see conftest._snakemake_command)."""
+    return [str(Path(sys.executable).parent / "snakemake"), *([] if lock else ["--nolock"]),
+            "--config", f"raw={raw}", f"results={results}", 'ik={"calibrate": true}',
+            f"jobs={{batches: {BATCHES}}}"]
 
 
 def held(path: Path) -> bool:

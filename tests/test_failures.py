@@ -262,7 +262,7 @@ def lab_again(tmp_path_factory: pytest.TempPathFactory):
     results.mkdir()
     first, other = checkout(base / "checkout"), checkout(base / "other-checkout")
     env = {**os.environ, "TZ": "Pacific/Kiritimati", "LC_ALL": "POSIX", "LANG": "POSIX"}
-    command = workflow_command(raw, results)
+    command = workflow_command(raw, results, lock=True)  # its own checkouts: stale locks
     faults = {}
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(results)],
                              capture_output=True).returncode == 0

@@ -4,6 +4,7 @@ raise, whatever the raw folder holds, and never name a file outside it."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 from pathlib import Path
@@ -242,3 +243,10 @@ def test_an_unchanged_dataset_is_planned_from_the_cache(root: Path, tmp_path: Pa
     assert PlanCache(tmp_path / "elsewhere", state)._entries == {}  # another raw folder
     state.write_text("{not json")
     assert PlanCache(root, state)._entries == {}
+
+
+def test_a_garbled_plan_cache_entry_is_planned_again(root: Path, tmp_path: Path) -> None:
+    state = tmp_path / "planning.state.json"
+    state.write_text(json.dumps({"format": 1, "root": str(root),
+                                 "motions": {"walk_01": {"watched": 3}}}))
+    assert PlanCache(root, state).planned("walk_01") == planned_inputs(root, "walk_01")

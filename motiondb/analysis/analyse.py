@@ -141,22 +141,20 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
     """The analysis tables of one subject."""
     n = len(result.times)
     frames = np.arange(n, dtype=np.int32)
-    base = {
-        "motion_id": [motion_id] * n,
-        "subject_id": [result.subject_id] * n,
-        "frame": frames,
-        "time_s": result.times,
-    }
+
+    def per_item(k: int) -> dict[str, object]:
+        """The key columns of a table with ``k`` rows per frame."""
+        return {"motion_id": [motion_id] * (n * k), "subject_id": [result.subject_id] * (n * k),
+                "frame": np.repeat(frames, k), "time_s": np.repeat(result.times, k)}
+
+    base = per_item(1)
+
     joints = result.joints
-    k = len(joints)
-    xyz = result.joint_positions_m.reshape(n * k, 3)
+    xyz = result.joint_positions_m.reshape(n * len(joints), 3)
     positions = tables.to_arrow(
         "joint_positions",
         {
-            "motion_id": [motion_id] * (n * k),
-            "subject_id": [result.subject_id] * (n * k),
-            "frame": np.repeat(frames, k),
-            "time_s": np.repeat(result.times, k),
+            **per_item(len(joints)),
             "segment": [segment for segment, _ in joints] * n,
             "joint": [joint for _, joint in joints] * n,
             **{f"{a}_m": xyz[:, i] for i, a in enumerate("xyz")},
@@ -177,14 +175,10 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
         {**base, **{f"l{a}_kgm2ps": dyn.angular_momentum[:, i] for i, a in enumerate("xyz")}},
     )
     c = result.contacts
-    k = len(c.names)
     contacts = tables.to_arrow(
         "contacts",
         {
-            "motion_id": [motion_id] * (n * k),
-            "subject_id": [result.subject_id] * (n * k),
-            "frame": np.repeat(frames, k),
-            "time_s": np.repeat(result.times, k),
+            **per_item(len(c.names)),
             "segment": list(c.names) * n,
             "in_contact": c.in_contact.T.reshape(-1),
             "distance_m": c.distance_m.T.reshape(-1),

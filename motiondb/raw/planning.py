@@ -167,15 +167,12 @@ class PlanCache:
         return self._seen[motion_id]
 
     def _plan(self, motion_id: str) -> PlannedInputs:
-        entry = self._entries.get(motion_id)
-        if entry is not None:
-            watched = tuple(self.root / p for p in entry["watched"])
-            if entry["stamps"] == [_stamp(p) for p in watched]:
-                return PlannedInputs(
-                    files=tuple(self.root / p for p in entry["files"]),
-                    videos=tuple(self.root / p for p in entry["videos"]),
-                    definitions=tuple(self.root / p for p in entry["definitions"]),
-                    capture=entry["capture"], problem=entry["problem"], watched=watched)
+        try:
+            known = self._cached(self._entries[motion_id])
+        except (KeyError, TypeError, ValueError):  # not planned before, or a garbled entry
+            known = None
+        if known is not None:
+            return known
         spec = planned_inputs(self.root, motion_id)
         self._entries[motion_id] = {
             "files": self._names(spec.files), "videos": self._names(spec.videos),
@@ -184,6 +181,17 @@ class PlanCache:
             "stamps": [_stamp(p) for p in spec.watched]}
         self._changed = True
         return spec
+
+    def _cached(self, entry: dict) -> PlannedInputs | None:
+        """The planned inputs an entry holds; None when a path it watched changed."""
+        watched = tuple(self.root / p for p in entry["watched"])
+        if entry["stamps"] != [_stamp(p) for p in watched]:
+            return None
+        return PlannedInputs(
+            files=tuple(self.root / p for p in entry["files"]),
+            videos=tuple(self.root / p for p in entry["videos"]),
+            definitions=tuple(self.root / p for p in entry["definitions"]),
+            capture=str(entry["capture"]), problem=entry["problem"], watched=watched)
 
     def save(self, motion_ids: Iterable[str]) -> None:
         """Keep the entries of ``motion_ids`` (the motions planned) in the file, when any

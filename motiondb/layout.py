@@ -13,7 +13,7 @@ once. A results folder holds::
     motions/<id>/<stage>.key         what the motion's stage last ran on (motiondb.jobs.batches)
     batches/<stage>/<batch>.json     a batch job's record: its motions' statuses and outputs
     batches/describe/<batch>.json    a batch's descriptions (tags, comment; motiondb.jobs.describe)
-    batches/capture/<batch>.json     what its motion.yaml files say about the capture (planning)
+    batches/triggers/<stage>/<batch>.json  what planning saw of the raw files a batch job reads
     tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
     tables/<table>/<batch>.parquet   the partitioned tables (PER_MOTION_TABLES), a file per batch
     reports/                         run.json, failures.csv, privacy.json
@@ -38,6 +38,9 @@ from pathlib import Path, PurePosixPath
 
 STAGES = ("ingest", "reconstruct", "analysis", "video")
 """The per-motion stages, in the order their data flows."""
+SITE_STAGES = ("ingest", "reconstruct", "analysis")
+"""The per-motion stages whose results a motion's site page, player data and copies are made
+from (its videos come with the published files' table)."""
 
 DESCRIBE = "describe"
 """The motions' descriptions (tags, comment; motiondb.jobs.describe): a batch job beside the
@@ -179,10 +182,10 @@ class Layout:
         """The record of a batch job of a per-motion stage (motiondb.jobs.batches)."""
         return self.root / "batches" / stage / f"{batch}.json"
 
-    def batch_captures(self, batch: str) -> Path:
-        """What the batch's motion.yaml files say about the capture, as planning read it
-        (motiondb.jobs.ingest.update_captures)."""
-        return self.root / "batches" / "capture" / f"{batch}.json"
+    def batch_trigger(self, stage: str, batch: str) -> Path:
+        """What planning saw of the raw files a batch job of ``stage`` reads: the job's input
+        in their place (motiondb.jobs.batches.update_trigger)."""
+        return self.root / "batches" / "triggers" / stage / f"{batch}.json"
 
     def table(self, name: str) -> Path:
         """A dataset table's file, or for a partitioned table its folder of parts."""

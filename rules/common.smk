@@ -5,9 +5,10 @@ import sys
 from functools import cache
 
 from motiondb.body.model import DEFAULT_MODEL
-from motiondb.jobs.batches import batches
-from motiondb.jobs.ingest import raw_inputs, update_captures
-from motiondb.layout import DESCRIBE, FILE_TABLES, PARTITIONED, STAGES, Layout
+from motiondb.jobs.batches import batches, update_trigger
+from motiondb.jobs.describe import describe_trigger
+from motiondb.jobs.ingest import ingest_trigger
+from motiondb.layout import DESCRIBE, FILE_TABLES, PARTITIONED, SITE_STAGES, STAGES, Layout
 from motiondb.options import from_config
 from motiondb.raw.loader import validate_dataset
 from motiondb.raw.markersets import known_ids, problems as marker_set_problems
@@ -102,31 +103,22 @@ def batch_motions(wildcards):
     return list(_batches()[wildcards.batch])
 
 
-def batch_raw_inputs(wildcards):
-    """Raw files the ingestion of a batch reads (motiondb.jobs.ingest.raw_inputs of each of its
-    motions, and dataset.yaml). Its motion.yaml files are ancient: an edit reruns ingestion
-    when it changes what they say about the capture, which the batch's capture file holds
-    (written while planning when that changed: motiondb.jobs.ingest.update_captures), not when
-    it changes only the description. Later stages read what ingestion found in its manifests."""
-    motions = batch_motions(wildcards)
-    files = {str(path) for m in motions for path in raw_inputs(RAW, m, _planned(m))[1:]}
-    capture = LAYOUT.batch_captures(wildcards.batch)
-    try:
-        update_captures(capture, {m: _planned(m).capture for m in motions})
-    except OSError as exc:
-        raise unwritable(LAYOUT.root, exc) from None
-    return {"dataset": raw("dataset.yaml"), "capture": str(capture),
-            "motion_files": ancient([raw("motions", m, "motion.yaml") for m in motions]),
-            "files": sorted(files)}
+def batch_trigger(stage, trigger):
+    """The trigger file of the job's batch of ``stage`` (an input function): what planning saw
+    of each motion's raw files (``trigger(RAW, motion, planned)``), written when that changed
+    (motiondb.jobs.batches.update_trigger). The job's raw files are not its declared inputs:
+    Snakemake would match every one against every rule's outputs."""
 
+    def inputs(wildcards):
+        path = LAYOUT.batch_trigger(stage, wildcards.batch)
+        try:
+            update_trigger(path, {m: trigger(RAW, m, _planned(m))
+                                  for m in batch_motions(wildcards)})
+        except OSError as exc:
+            raise unwritable(LAYOUT.root, exc) from None
+        return str(path)
 
-def batch_motion_files(wildcards):
-    """The motion.yaml files of the batch and the subject files they name (the description's
-    inputs: tags, comment and the private values it is checked for)."""
-    motions = batch_motions(wildcards)
-    subjects = {str(p) for m in motions for p in _planned(m).definitions
-                if p.parent.name == "subjects"}
-    return [raw("motions", m, "motion.yaml") for m in motions] + sorted(subjects)
+    return inputs
 
 
 def stage_record(stage):

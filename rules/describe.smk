@@ -1,10 +1,11 @@
 # Per batch of motions: their descriptions (tags, comment) from their motion.yaml files, apart
-# from the capture, so that editing them reruns this job and the dataset-wide steps only.
+# from the capture, so that editing them reruns this job and the dataset-wide steps only. Its
+# raw inputs: the batch's trigger file (its motion.yaml files and the subject files they name).
 
 
 rule describe:
     input:
-        motions=batch_motion_files,
+        raw=batch_trigger(DESCRIBE, describe_trigger),
         sample=sample_folder,
         schemas=SCHEMAS,
         taxonomy=TAXONOMY,

@@ -1,21 +1,17 @@
 # Release archives (`snakemake release`): reproducible, checksummed tarballs of the published
-# dataset below <results>/release (layout in motiondb/release/archive.py). Not part of `all`: it copies
-# every published file into compressed archives once more, a maintainer's publishing step.
-# Inputs: what the archives hold (tables, MMM XML, the motions' raw files and anonymised
-# videos, taxonomy) and what they are made from (dataset, subject and object files, templates).
+# dataset below <results>/release (layout in motiondb/release/archive.py). Not part of `all`:
+# it copies every published file into compressed archives once more, a maintainer's publishing
+# step. Inputs: what the archives hold (tables, MMM XML, the motions' raw files as ingestion
+# found them, anonymised videos, taxonomy) and what they are made from (dataset, subject and
+# object files, templates).
 import glob
-from types import SimpleNamespace
 
 
 rule release:
     input:
         tables=table_files,
         mmm=stage_records("reconstruct"),
-        files=lambda w: sorted({
-            f
-            for b in batch_ids()
-            for f in batch_raw_inputs(SimpleNamespace(batch=b))["files"]
-        }),
+        raw=stage_records("ingest"),
         videos=stage_records("video"),
         metadata=metadata_files,
         taxonomy=sorted(glob.glob("taxonomy/*")),

@@ -5,9 +5,9 @@ import glob
 
 rule site:
     input:
+        unpack(lambda w: {s: stage_records(s)(w) for s in SITE_STAGES}),
         tables=table_files,
         index=LAYOUT.index,
-        per_motion=stage_records("ingest", "reconstruct", "analysis"),
         metadata=metadata_files,
         templates=sorted(glob.glob("site/templates/*.html")),
         static=sorted(glob.glob("site/static/*")),

@@ -15,7 +15,8 @@ from conftest import project_files
 from bench.site import _index, write_synthetic
 from motiondb.db import tables
 from motiondb.db.index import connect, fit_errors, index_tree
-from motiondb.layout import Layout
+from motiondb.jobs.batches import MotionRun
+from motiondb.layout import SITE_STAGES, Layout
 from motiondb.privacy import Gate, private_values_of
 from motiondb.resources import SITE_DIR
 from motiondb.web.records import load_catalog, motion_records
@@ -186,3 +187,30 @@ def test_list_rows_moved_one_folder_down_equal_rows_rendered_there(synthetic: Pa
         record = {**record, "subjects": [*record["subjects"], 'x" href="y']}
         assert one_down(macros.motion_row(record, links[""], "")) == macros.motion_row(
             record, links["../"], "../")
+
+
+def _runs(motions: list[str], changed: str | None = None) -> dict:
+    """Batch records of the site's stages for ``motions`` (one fingerprint ``changed``)."""
+    return {stage: {m: MotionRun(m, "ok", f"{stage}-{m}-{'2' if m == changed else '1'}",
+                                 {"manifest.json": "0" * 64})
+                    for m in motions} for stage in SITE_STAGES}
+
+
+def test_a_motion_with_unchanged_runs_is_kept_whole(results: Path, tmp_path: Path) -> None:
+    """With the batch records, a motion whose record and runs are unchanged is kept without
+    looking at its result folder; a changed run makes its page again; the rest is as cold."""
+    motions = sorted(p.name for p in (results / "motions").iterdir())
+    motion, page = motions[5], f"motion/{motions[5]}.html"
+    notes = results / "motions" / motion / "notes.txt"
+    assert not _made(_build(results, runs=_runs(motions)))  # records each motion's group
+    notes.write_text("a new result file")
+    kept = _build(results, runs=_runs(motions))
+    assert page in kept.skipped and not _made(kept)  # its result folder was not looked at
+    assert page in _made(_build(results))  # without records it is
+    notes.write_text("the result file changed")
+    changed = _build(results, runs=_runs(motions, changed=motion))
+    assert _made(changed) == {page}  # a changed run: its files are looked at
+    (results / "site" / page).unlink()  # a kept group's file removed by hand is made again
+    again = _build(results, runs=_runs(motions, changed=motion))
+    assert set(again.written) == {page}
+    _as_cold(results, tmp_path, runs=_runs(motions, changed=motion))

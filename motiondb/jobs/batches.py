@@ -14,6 +14,12 @@ motion reruns its batch's jobs; they redo that motion and reuse the others.
 A job's declared output is its batch record (``batches/<stage>/<batch>.json``): each motion's
 status, fingerprint and the SHA-256 of every file its stage wrote. The next stage and the
 tables read the records, never the motion folders' listing.
+
+A job's raw inputs are not declared to the workflow file by file: planning writes a batch's
+trigger file (:func:`update_trigger`, ``batches/triggers/<stage>/<batch>.json``: what it saw of
+each motion's raw files) when that changed, and the job names the trigger as its input.
+Snakemake matches every declared input against every rule's outputs; at 10,000 motions its
+30,000 raw inputs were most of the plan's time.
 """
 
 from __future__ import annotations
@@ -70,6 +76,32 @@ def _plain(value: Any) -> Any:
     if isinstance(value, (set, frozenset)):
         return sorted(value)
     raise TypeError(f"cannot fingerprint {type(value).__name__}")
+
+
+def update_trigger(path: str | Path, entries: Mapping[str, Any]) -> bool:
+    """Write a batch's trigger file (motion id -> what planning saw of the raw files its job
+    reads, as JSON) when its content changed, so that its modification time tells the
+    workflow when the job must run again; whether it wrote. Written while planning, before
+    any job runs."""
+    path = Path(path)
+    text = json.dumps(dict(sorted(entries.items())), indent=1) + "\n"
+    try:
+        if path.read_text(encoding="utf-8") == text:
+            return False
+    except OSError:
+        pass
+    write_atomic(path, text)
+    return True
+
+
+def stamp(path: Path) -> list[int] | None:
+    """A file's size and modification time (ns), as the stages' fingerprints see raw files;
+    None when it cannot be read."""
+    try:
+        info = path.stat()
+    except OSError:
+        return None
+    return [info.st_size, info.st_mtime_ns]
 
 
 @dataclass(frozen=True)

@@ -17,13 +17,26 @@ from pathlib import Path
 
 from motiondb import privacy
 from motiondb.files import write_atomic
+from motiondb.jobs.batches import stamp
 from motiondb.layout import DERIVED_PREFIX, RAW_PREFIX, Layout
 from motiondb.raw.description import Description, describe_motion
+from motiondb.raw.folder import MOTION_FILE, MOTIONS_DIR, SUBJECTS_DIR
 from motiondb.raw.loader import load_subject
+from motiondb.raw.planning import PlannedInputs
 from motiondb.stage import public_message
 from motiondb.taxonomy import Tree
 
 RECORD_FORMAT = 1
+
+
+def describe_trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
+    """What the description of a motion reruns on (its entry in the batch's trigger file,
+    motiondb.jobs.batches.update_trigger): size and modification time of its motion.yaml and
+    of the subject files it names (their private values are checked for)."""
+    root = Path(root)
+    subjects = [p for p in spec.definitions if p.parent.name == SUBJECTS_DIR]
+    return [[p.name, stamp(p)] for p in (root / MOTIONS_DIR / motion_id / MOTION_FILE,
+                                         *subjects)]
 
 
 def describe_batch(raw: Path, layout: Layout, motion_ids: Sequence[str], tree: Tree,

@@ -3,17 +3,15 @@ manifest and per-motion tables of the capture (:func:`motiondb.raw.ingest.ingest
 
 from __future__ import annotations
 
-import json
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 
 from motiondb.db import tables
 from motiondb.errors import DatasetError, InputError
-from motiondb.files import write_atomic
-from motiondb.jobs.batches import BatchOutcome, fingerprint, run_batch
+from motiondb.jobs.batches import BatchOutcome, fingerprint, run_batch, stamp
 from motiondb.layout import Layout, stage_tables
 from motiondb.manifest import MANIFEST_FORMAT, write_manifest
 from motiondb.raw import markersets
@@ -51,28 +49,25 @@ def raw_inputs(root: str | Path, motion_id: str,
             *sorted({*spec.files, *spec.videos}), *spec.definitions, *meshes)
 
 
-def update_captures(path: str | Path, captures: Mapping[str, str]) -> bool:
-    """Write a batch's capture file (motion id -> what its motion.yaml says about the capture,
-    motiondb.raw.planning.PlannedInputs.capture) when its content changed, so that its
-    modification time tells the workflow when the batch's ingestion must run again; whether
-    it wrote. Written while planning, before any job, from what planning read."""
-    path = Path(path)
-    text = json.dumps(dict(sorted(captures.items())), indent=1) + "\n"
-    try:
-        if path.read_text(encoding="utf-8") == text:
-            return False
-    except OSError:
-        pass
-    write_atomic(path, text)
-    return True
+def ingest_files(root: str | Path, motion_id: str, spec: PlannedInputs) -> tuple[Path, ...]:
+    """The raw files besides its motion.yaml whose size and modification time a motion's
+    ingestion reruns on: dataset.yaml and the files of :func:`raw_inputs`."""
+    root = Path(root)
+    return (root / "dataset.yaml", *raw_inputs(root, motion_id, spec)[1:])
 
 
-def _stat(path: Path) -> list[int] | None:
-    try:
-        info = path.stat()
-    except OSError:
-        return None
-    return [info.st_size, info.st_mtime_ns]
+def ingest_trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
+    """What the ingestion of a motion reruns on (its entry in the batch's trigger file,
+    motiondb.jobs.batches.update_trigger): what its motion.yaml says about the capture, and
+    the stamps of its :func:`ingest_files` (named below ``root``), as its fingerprint has them."""
+    root = Path(root)
+    return [spec.capture, [[_below(root, p), stamp(p)]
+                           for p in ingest_files(root, motion_id, spec)]]
+
+
+def _below(root: Path, path: Path) -> str:
+    """A path as named below ``root`` (others whole)."""
+    return path.relative_to(root).as_posix() if path.is_relative_to(root) else str(path)
 
 
 @dataclass(frozen=True)
@@ -92,9 +87,8 @@ class IngestJob:
         other raw files the motion reads (re-reading them is ingestion's own cost; later stages
         fingerprint the checksums in the manifest)."""
         spec = planned_inputs(self.raw, motion_id)
-        files = (self.raw / "dataset.yaml", *raw_inputs(self.raw, motion_id, spec)[1:])
         return fingerprint(STAGE, self.shared, MANIFEST_FORMAT, spec.capture,
-                           [[str(p), _stat(p)] for p in files])
+                           [[str(p), stamp(p)] for p in ingest_files(self.raw, motion_id, spec)])
 
     def run(self, motion_id: str, folder: RawFolder) -> str:
         """Ingest one motion (``folder``: the raw folder as the batch listed it); write its

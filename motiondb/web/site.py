@@ -35,8 +35,9 @@ from motiondb.db.query import QueryError
 from motiondb.db.search import motion_ids
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
+from motiondb.jobs.batches import MotionRun
 from motiondb.jsdata import as_script
-from motiondb.layout import RAW_PREFIX, Layout
+from motiondb.layout import RAW_PREFIX, SITE_STAGES, Layout
 from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
@@ -109,6 +110,36 @@ class SiteWriter:
             self.state.files[name] = before[name]
             self.skipped.append(name)
         return True
+
+    def kept_group(self, name: str, key: str) -> bool:
+        """Whether the files the last build recorded as group ``name`` made from ``key``
+        (:meth:`record_group`) are all as it left them: then they are kept (neither made nor
+        written; the group's memo too) and True is returned. Checks no file's own key, so a
+        group's key must cover everything its files are made from."""
+        known = self.previous.memo.get(name)
+        if known is None or known[0] != key:
+            return False
+        before, names = self.previous.files, known[1]
+        if any((e := before.get(r)) is None or self.existing.get(r) != (e.size, e.mtime_ns)
+               for r in names):
+            return False
+        for relative in names:
+            self.produced.add(relative)
+            self.state.files[relative] = before[relative]
+        self.skipped.extend(names)
+        self.state.memo[name] = known
+        return True
+
+    def record_group(self, name: str, key: str, names: Sequence[str]) -> None:
+        """Record those of ``names`` that this build recorded with their keys as group
+        ``name`` made from ``key`` (none when the first, the group's main file, is not)."""
+        if names and names[0] in self.state.files:
+            self.state.memo[name] = (key, sorted({r for r in names if r in self.state.files}))
+
+    def keep_memo(self, name: str) -> None:
+        """Keep the value the last build derived under ``name`` (of a group kept whole)."""
+        if name in self.previous.memo:
+            self.state.memo[name] = self.previous.memo[name]
 
     def remember(self, name: str, key: str, derive: Callable[[], T]) -> T:
         """``derive()`` (a JSON value), or the value the last build derived under ``name``
@@ -500,6 +531,7 @@ def build_site(
     static: Path = SITE_DIR / "static",
     player: bool = True,
     tag_queries: bool = True,
+    runs: Mapping[str, Mapping[str, MotionRun]] | None = None,
 ) -> BuildReport:
     """Build the website from ``results_root`` (tables, manifests and per-motion results) and
     the ``index`` built from its tables into ``out``. The index is read, never written; the
@@ -514,6 +546,12 @@ def build_site(
     again by the next build); the rest of the site is still built. ``player=False`` skips the
     3D player data and ``tag_queries=False`` the tag query examples (scale benchmarks). Every
     file made passes the privacy ``gate``; a finding stops the build.
+
+    ``runs``: the batch records (stage -> motion id -> its run) of the stages whose results
+    the motion pages read (:data:`motiondb.layout.SITE_STAGES`). With them a motion whose
+    record and runs are unchanged is kept as a whole (its page, player data and copies),
+    without looking at its result or raw files: at 10,000 motions those checks were most of a
+    rebuild.
     """
     results_root, out = Path(results_root), Path(out)
     layout = Layout(results_root)
@@ -587,26 +625,37 @@ def build_site(
         motion_id = record["motion_id"]
         motion_dir = layout.motion_dir(motion_id)
         relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
+        # the player is given the sizes and markers of the motion's own subjects and objects
+        own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
+        own_markers = {o: object_markers[o] for o in record["objects"] if o in object_markers}
+        shown = {"subjects": [subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
+                 "objects": [objects.get(o, {"object_id": o}) for o in record["objects"]]}
+        group = f"motion/{motion_id}"
+        whole = None if runs is None else digest(
+            identity, group, digests[motion_id], shown, own_sizes, own_markers,
+            [(r := runs.get(stage, {}).get(motion_id)) and [r.status, r.fingerprint, r.outputs]
+             for stage in SITE_STAGES])
+        if whole is not None and writer.kept_group(group, whole):
+            writer.keep_memo(f"sources/{motion_id}")
+            continue
         try:
             inputs = listing(motion_dir)  # every result file the page and the player may read
             sources = _sources(writer, layout, motion_id, inputs.get("manifest.json"))
-            copies = []
+            copies, copied = [], []
             for file in record["files"]:
                 if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
                     source = Path(sources[file["path"]])
                 else:
                     source = layout.local(file["path"])
                 if source.is_file():
-                    copies.append(writer.copy(f"files/{file['path']}", source))
+                    copied.append(f"files/{file['path']}")
+                    copies.append(writer.copy(copied[-1], source))
             videos = [v for v in _videos(record) if v["src"] in writer.produced]
-            # the player is given the sizes and markers of the motion's own subjects and objects
-            own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
-            own_markers = {o: object_markers[o] for o in record["objects"] if o in object_markers}
-            shown = {"subjects": [subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
-                     "objects": [objects.get(o, {"object_id": o}) for o in record["objects"]]}
             key = digest(identity, "motion", digests[motion_id], inputs, copies, shown,
                          own_sizes, own_markers)
             if writer.kept(key, relative, script):
+                if whole is not None:
+                    writer.record_group(group, whole, [relative, script, *copied])
                 continue
             has_player = False
             frames = frames_published(record)
@@ -622,6 +671,8 @@ def build_site(
                  charts=motion_charts(motion_dir) if frames else [],
                  phases=support_phases(motion_dir) if frames else [],
                  videos=videos, has_player=has_player)
+            if whole is not None:
+                writer.record_group(group, whole, [relative, script, *copied])
         except PrivacyError:
             raise  # never a page with a private value: the build stops
         except (MotionDBError, OSError, ValueError, KeyError) as exc:

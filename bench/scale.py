@@ -1,7 +1,8 @@
 """Scale benchmark: the whole workflow (without video) on N-motion datasets, cold and incremental.
 
 For each ``--motions`` N: a raw dataset of N synthetic walks of ``--seconds`` each (``motiondb
-sample --walks N --no-video``), then the workflow as a user runs it, ``snakemake --cores C
+sample --walks N --no-video``; with ``--video`` each walk has its camera video, the figure with
+video), then the workflow as a user runs it, ``snakemake --cores C
 --config raw=DIR results=RESULTS`` from the project root in a subprocess (the workflow profile
 is picked up; ``python -m bench``'s pinning to one core is undone):
 
@@ -201,10 +202,10 @@ def _run(raw: Path, results: Path, cores: int, log: Path) -> tuple[Timed, dict[s
     return done, read_accounts(accounts)
 
 
-def measure(root: Path, motions: int, seconds: float, cores: int) -> Result:
+def measure(root: Path, motions: int, seconds: float, cores: int, video: bool = False) -> Result:
     """Write ``motions`` walks below ``root``, run the workflow cold, then the reruns."""
     raw, results = root / "raw", root / "results"
-    write_walks(raw, motions, seconds)
+    write_walks(raw, motions, seconds, video=video)
     planning = dry_run(raw, results)
     planned = planned_jobs(raw, results)
     cold, stages = _run(raw, results, cores, root / "cold.log")
@@ -223,6 +224,34 @@ def measure(root: Path, motions: int, seconds: float, cores: int) -> Result:
         done, stages = _run(raw, results, cores, root / f"rerun-{name}.log")
         result.reruns.append(Rerun(name, what, done, finished_rules(done.output), stages))
     return result
+
+
+def reruns_on(root: Path, cores: int) -> list[str]:
+    """The incremental figures on a folder an earlier ``--keep`` run left (``root``: its
+    ``raw`` and ``results``), with the code of this checkout: a run that brings the results up
+    to date (new code may redo dataset-wide steps), then the dry run and the three reruns (on
+    the second motion, so that an earlier run's edits of the first do not repeat); markdown
+    lines."""
+    raw, results = root / "raw", root / "results"
+    catch_up, _ = _run(raw, results, cores, root / "catch-up.log")
+    up_to_date = dry_run(raw, results)
+    motion = sorted(p.name for p in (raw / "motions").iterdir())[1]
+    motions = pq.read_metadata(results / "tables" / "motions.parquet").num_rows
+    lines = [f"Incremental runs on {motions:,} motions ({root}), `--cores {cores}`", "",
+             "| run | wall s | CPU s | jobs finished | accounted CPU s (largest stages) |",
+             "|---|--:|--:|---|---|",
+             f"| catch-up with this checkout's code | {catch_up.wall_s:.1f} | "
+             f"{catch_up.cpu_s:.1f} | | |",
+             f"| dry run, all up to date | {up_to_date.wall_s:.1f} | {up_to_date.cpu_s:.1f} | "
+             "none | |"]
+    for name, change in (("tags", _retag), ("c3d", _replace_c3d), ("nothing", None)):
+        what = change(raw, motion) if change else "nothing changed"
+        done, stages = _run(raw, results, cores, root / f"rerun-{name}.log")
+        largest = sorted(stages.items(), key=lambda item: -item[1].cpu_s)[:6]
+        lines.append(f"| {what} | {done.wall_s:.1f} | {done.cpu_s:.1f} | "
+                     f"{_rules(finished_rules(done.output))} | "
+                     f"{', '.join(f'{n} {st.cpu_s:.1f}' for n, st in largest)} |")
+    return [*lines, ""]
 
 
 def _mb(size: int) -> str:
@@ -324,8 +353,19 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
     parser.add_argument("--cores", type=int, default=2, help="snakemake --cores")
     parser.add_argument("--keep", type=Path, help="keep the datasets and results in this folder")
     parser.add_argument("--out", type=Path, default=PROJECT_ROOT / "results" / "bench" / "scale.md")
+    parser.add_argument("--video", action="store_true",
+                        help="walks with their camera video (the figure with video)")
+    parser.add_argument("--reruns-on", type=Path, metavar="FOLDER",
+                        help="only the incremental runs, on FOLDER/raw and FOLDER/results "
+                             "that an earlier run with --keep left (e.g. KEEP/n10000)")
     args = parser.parse_args(list(argv))
     unpinned()
+    if args.reruns_on:
+        text = "\n".join(reruns_on(args.reruns_on, args.cores))
+        print(text)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text, encoding="utf-8")
+        return 0
     results = []
     with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp:
         base = args.keep or Path(tmp)
@@ -334,10 +374,11 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
             if folder.exists():
                 shutil.rmtree(folder)
             folder.mkdir(parents=True)
-            results.append(measure(folder, n, args.seconds, args.cores))
+            results.append(measure(folder, n, args.seconds, args.cores, args.video))
             print("\n".join(section(results[-1], args.cores)), flush=True)
     text = "\n".join([
-        f"## Workflow at scale, without video (walks of {args.seconds:g} s, `--cores "
+        f"## Workflow at scale, {'with' if args.video else 'without'} video (walks of "
+        f"{args.seconds:g} s, `--cores "
         f"{args.cores}`, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f} at the end; "
         f"{pinning} undone)", "",
         *(line for r in results for line in section(r, args.cores)),

@@ -14,15 +14,24 @@ model:
 # Inverse kinematics (rules/reconstruct.smk): solver lm (bounded Levenberg-Marquardt with analytic
 # Jacobians, the default) or subplex (NLopt LN_SBPLX, the seed paper's method; slow); the joint
 # set fitted (config/model/mmm.yaml joint_sets); per-marker weights (default 1); calibrate:
-# fit each subject's segment scale factors and marker offsets to its markers first (beyond the
-# seed paper, which scales by body height only; results in the subject_calibration table);
-# object_max_gap_s: object pose gaps up to this long are interpolated (status column).
+# fit each subject's segment scale factors and marker offsets once per capture session and
+# reconstruct its motions of the session on that model (beyond the seed paper, which scales by
+# body height only; settings below, results in the calibrations tables); object_max_gap_s:
+# object pose gaps up to this long are interpolated (status column).
 ik:
   solver: lm
   calibrate: false
   object_max_gap_s: 0.1
   joint_set: markers
   marker_weights: {}
+# Session calibrations (with ik.calibrate; rules/calibrate.smk, motiondb/recon/session.py): a
+# subject's calibration of a session is fitted on `frames` frames pooled over `motions` of its
+# motions of the session (spread over them in id order) and kept while those motions are
+# unchanged; refit_on_new_motions: pick the motions again whenever the session gains or loses one.
+calibration:
+  motions: 3
+  frames: 20
+  refit_on_new_motions: false
 # Web videos (rules/video.smk, motiondb/media/publish.py, motiondb/media/anonymise.py): longest side of
 # the transcode (px), thumbnails in the strip; the CenterFace face detector runs on frames scaled
 # to each short side in detect_short_sides_px, on every detect_every-th frame, and faces are

@@ -14,6 +14,9 @@ once. A results folder holds::
     batches/<stage>/<batch>.json     a batch job's record: its motions' statuses and outputs
     batches/describe/<batch>.json    a batch's descriptions (tags, comment; motiondb.jobs.describe)
     batches/triggers/<stage>/<batch>.json  what planning saw of the raw files a batch job reads
+    calibrations/<subject>/<session>.json  a subject's calibration of one capture session
+    calibrations/<subject>/<session>.urdf, .osim  its calibrated model
+    calibrations/record.json         the calibrate job's record (each session's status, sources)
     tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
     tables/<table>/<batch>.parquet   the partitioned tables (PER_MOTION_TABLES), a file per batch
     reports/                         run.json, failures.csv, privacy.json
@@ -79,8 +82,8 @@ METADATA_TABLES = (
 )
 """The dataset tables made from the raw metadata and the motions' manifests and statuses."""
 
-SUMMARY_TABLES = ("fit_quality",)
-"""The dataset tables summarising per-motion tables."""
+SUMMARY_TABLES = ("fit_quality", "calibrations", "calibration_values")
+"""The dataset tables summarising per-motion tables and the subjects' session calibrations."""
 
 TABLES = (*METADATA_TABLES, *PER_MOTION_TABLES, *SUMMARY_TABLES)
 """Every dataset table below ``tables/``, in the order the tables rule writes them."""
@@ -186,6 +189,21 @@ class Layout:
         """What planning saw of the raw files a batch job of ``stage`` reads: the job's input
         in their place (motiondb.jobs.batches.update_trigger)."""
         return self.root / "batches" / "triggers" / stage / f"{batch}.json"
+
+    @property
+    def calibrations(self) -> Path:
+        """The subjects' session calibrations (motiondb.jobs.calibrate)."""
+        return self.root / "calibrations"
+
+    def calibration(self, subject_id: str, session: str, suffix: str = ".json") -> Path:
+        """A subject's calibration of one session (``.json``) or its model (``.urdf``,
+        ``.osim``)."""
+        return self.calibrations / subject_id / f"{session}{suffix}"
+
+    @property
+    def calibration_record(self) -> Path:
+        """The calibrate job's record: each session's status, fingerprint and sources."""
+        return self.calibrations / "record.json"
 
     def table(self, name: str) -> Path:
         """A dataset table's file, or for a partitioned table its folder of parts."""

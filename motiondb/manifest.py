@@ -26,7 +26,7 @@ from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.layout import raw_motion_file
 
-MANIFEST_FORMAT = 3
+MANIFEST_FORMAT = 4
 
 Vector = tuple[float, float, float]
 
@@ -121,6 +121,7 @@ class Manifest:
     warnings: tuple[str, ...] = ()
     raw_root: str | None = None  # local folder of the raw dataset (for public messages)
     date: str | None = None
+    session: str | None = None  # the capture session (motion.yaml; default the date)
     institution: str | None = None
     project: str | None = None
     subjects: tuple[SubjectEntry, ...] = ()

@@ -15,6 +15,7 @@ from typing import Any
 from motiondb.media.anonymise import Settings
 from motiondb.media.publish import WebSettings
 from motiondb.recon.ik import IKOptions
+from motiondb.recon.session import SessionOptions
 from motiondb.resources import default_config
 
 
@@ -60,6 +61,7 @@ class Options:
 
     model: ModelExport
     reconstruction: Reconstruction
+    calibration: SessionOptions
     video: Video
     stage_timeout_s: float
     batches: int
@@ -75,6 +77,7 @@ def from_config(config: Mapping[str, Any]) -> Options:
             IKOptions(solver=ik["solver"], joint_set=ik["joint_set"],
                       weights=dict(ik["marker_weights"])),
             calibrate=ik["calibrate"], object_max_gap_s=ik["object_max_gap_s"]),
+        calibration=SessionOptions(**config["calibration"]),
         video=Video(
             Settings(detect_short_sides_px=tuple(video["detect_short_sides_px"]),
                      detect_every=video["detect_every"], follow_frames=video["follow_frames"]),

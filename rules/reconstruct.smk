@@ -1,9 +1,11 @@
-# Per batch of motions: subjects by marker IK on their scaled MMM models, objects as 6-D poses.
+# Per batch of motions: subjects by marker IK on their scaled MMM models (calibrated per session
+# with ik.calibrate: then every batch depends on the calibrate job), objects as 6-D poses.
 
 
 rule reconstruct:
     input:
         ingest=stage_record("ingest"),
+        calibrations=[LAYOUT.calibration_record] if OPTIONS.reconstruction.calibrate else [],
         sample=sample_folder,
         model=MODEL,
         marker_sets=MARKER_SETS,

@@ -28,6 +28,7 @@ rule tables:
         sample=sample_folder,
         **{stage: stage_records(stage) for stage in STAGES},
         descriptions=stage_records(DESCRIBE),
+        calibrations=[LAYOUT.calibration_record] if OPTIONS.reconstruction.calibrate else [],
         part_records=stage_records("tables"),
         fit_summary=part_files("fit_summary"),
         schemas=SCHEMAS,

@@ -37,6 +37,7 @@ def _spec(*subjects: tuple[str, str, str]) -> MotionSpec:
     return MotionSpec(
         id="m1",
         date=date(2024, 1, 1),
+        session="2024-01-01",
         institution="kit",
         project="p",
         subjects=tuple(MotionSubject(s, marker_set, prefix) for s, marker_set, prefix in subjects),

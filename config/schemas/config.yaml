@@ -23,12 +23,19 @@ properties:
     properties:
       solver: {enum: [lm, subplex], description: "inverse kinematics solver"}
       joint_set: {type: string, description: "joint set fitted besides the root"}
-      calibrate: {type: boolean, description: "calibrate each subject's model to its markers"}
+      calibrate: {type: boolean, description: "calibrate each subject's model once per capture session"}
       object_max_gap_s: {type: number, minimum: 0, description: "object pose gaps up to this long (s) are interpolated"}
       marker_weights:
         type: object
         additionalProperties: {type: number, exclusiveMinimum: 0}
         description: "per-marker weights of the IK objective (default 1)"
+  calibration:
+    type: object
+    additionalProperties: false
+    properties:
+      motions: {type: integer, minimum: 1, description: "motions of a session a calibration is fitted on"}
+      frames: {type: integer, minimum: 1, description: "calibration frames"}
+      refit_on_new_motions: {type: boolean, description: "fit again when a session gains or loses a motion"}
   video:
     type: object
     additionalProperties: false

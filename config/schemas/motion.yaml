@@ -46,6 +46,10 @@ properties:
     type: string
     pattern: '^\d{4}-\d{2}-\d{2}$'
     description: the recording date as YYYY-MM-DD
+  session:
+    type: string
+    pattern: '^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$'
+    description: the capture session (default the date); each subject is calibrated once per session
   institution:
     type: string
     minLength: 1

@@ -347,22 +347,24 @@ def motion_category(node_ids: Sequence[str], tree: Tree) -> str:
 
 
 def fit_quality(fit_summary: pa.Table, motion_tags: pa.Table, tree: Tree) -> pa.Table:
-    """Fit quality by motion category: frame-weighted mean error and mean worst frame."""
+    """Fit quality by motion category: frame-weighted mean error over the frames no
+    calibration was fitted on (out of sample) and mean worst frame."""
     tags: dict[str, list[str]] = {}
     for motion, node in zip(motion_tags["motion_id"].to_pylist(),
                             motion_tags["node_id"].to_pylist(), strict=True):
         tags.setdefault(motion, []).append(node)
     groups: dict[str, list[dict]] = {}
     for row in fit_summary.to_pylist():
-        if row["frames_fitted"]:
+        if row["held_out_frames"]:
             groups.setdefault(motion_category(tags.get(row["motion_id"], []), tree),
                               []).append(row)
     rows = []
     for category, members in sorted(groups.items()):
-        frames = sum(m["frames_fitted"] for m in members)
+        frames = sum(m["held_out_frames"] for m in members)
         rows.append({
             "category": category, "motions": len(members), "frames": frames,
-            "mean_error_m": sum(m["mean_error_m"] * m["frames_fitted"] for m in members) / frames,
+            "mean_error_m": sum(m["held_out_mean_error_m"] * m["held_out_frames"]
+                                for m in members) / frames,
             "worst_frame_error_m": sum(m["worst_frame_error_m"] for m in members) / len(members),
         })
     return _rows("fit_quality", rows)

@@ -316,7 +316,8 @@ def has_facets(con: duckdb.DuckDBPyConnection) -> bool:
 
 def fit_errors(con: duckdb.DuckDBPyConnection) -> dict[str, float | None]:
     """Each motion's fit error (m), the query facet ``error``: the largest mean marker error
-    over its subjects (``fit_summary.mean_error_m``), None when one is unknown or unfitted."""
+    over its subjects on the frames no calibration was fitted on (out of sample:
+    ``fit_summary.held_out_mean_error_m``), None when one is unknown or unfitted."""
     return dict(con.execute("SELECT motion_id, fit_error_m FROM search_motions").fetchall())
 
 
@@ -646,8 +647,9 @@ def _add_search(con: duckdb.DuckDBPyConnection, *, facets: bool) -> None:
         CREATE TABLE search_motions AS
         WITH fit AS (
             SELECT motion_id,
-                   CASE WHEN bool_or(mean_error_m IS NULL OR isnan(mean_error_m)) THEN NULL
-                        ELSE max(mean_error_m) END AS fit_error_m
+                   CASE WHEN bool_or(held_out_mean_error_m IS NULL
+                                     OR isnan(held_out_mean_error_m)) THEN NULL
+                        ELSE max(held_out_mean_error_m) END AS fit_error_m
             FROM fit_summary GROUP BY motion_id
         )
         SELECT mo.motion_key, mo.motion_id, {_number("mo.duration_s")} AS duration_s,

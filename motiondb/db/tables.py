@@ -368,6 +368,8 @@ TABLES = {
                 _c("max_error_m", _F, "largest marker distance in the frame, m"),
                 _c("markers_used", _I, "markers visible in the frame"),
                 _c("iterations", _I, "solver iterations (subplex: objective evaluations)"),
+                _c("calibration_frame", _B, "the subject's session calibration was fitted on "
+                   "this frame: its error is in-sample"),
             ),
         ),
         Table(
@@ -383,6 +385,12 @@ TABLES = {
                 _c("mean_error_m", _F, "mean over frames of the per-frame mean marker error, m"),
                 _c("worst_frame_error_m", _F, "mean marker error of the worst frame, m"),
                 _c("max_error_m", _F, "largest single marker error, m"),
+                _c("calibration", _S, "the model fitted: none (scaled by height), held_out "
+                   "(calibrated on other motions or a static trial of the session), source "
+                   "(calibrated on frames including some of this motion's)", False),
+                _c("held_out_frames", _I, "fitted frames the calibration was not fitted on"),
+                _c("held_out_mean_error_m", _F, "mean_error_m over the held-out frames only "
+                   "(out of sample), m"),
             ),
         ),
         Table(
@@ -392,9 +400,50 @@ TABLES = {
             (
                 _c("category", _S, "motion category: the most specific `motion/...` tag", False),
                 _c("motions", _I, "motions (subject fits) in the category"),
-                _c("frames", pa.int64(), "fitted frames"),
-                _c("mean_error_m", _F, "average marker error over all frames, m"),
+                _c("frames", pa.int64(), "fitted frames no calibration was fitted on"),
+                _c("mean_error_m", _F, "average marker error over those frames (out of "
+                   "sample), m"),
                 _c("worst_frame_error_m", _F, "average over motions of the worst frame's error, m"),
+            ),
+        ),
+        Table(
+            "calibrations",
+            "Each subject's calibration per capture session (rules/calibrate.smk): where it "
+            "came from and its errors; values in calibration_values.",
+            ("subject_id", "session"),
+            (
+                SUBJECT,
+                _c("session", _S, "capture session (motion.yaml session, default the date)",
+                   False),
+                _c("status", _S, "ok or failed (its motions are fitted on the height-scaled "
+                   "model)", False),
+                _c("error", _S, "why it failed"),
+                _c("source", _S, "static (a static trial) or motions (frames pooled over "
+                   "motions of the session)"),
+                _c("source_motions", _S, "the motions it was fitted on (static: whose static "
+                   "trial), comma-separated"),
+                _c("marker_set", _S, "marker set of the offsets"),
+                _c("frames", _I, "calibration frames"),
+                _c("motions", _I, "motions of the subject in the session"),
+                _c("error_before_m", _F, "mean marker error on the calibration frames, "
+                   "height-scaled model (in-sample), m"),
+                _c("error_after_m", _F, "the same with the calibrated model (in-sample), m"),
+                _c("model_urdf", _S, "the calibrated model, URDF (public path)"),
+                _c("model_osim", _S, "the calibrated model, OpenSim (public path)"),
+            ),
+        ),
+        Table(
+            "calibration_values",
+            "Fitted values of each session calibration: segment scale factors by scale group "
+            "and marker offset changes (m, segment frame).",
+            ("subject_id", "session", "quantity", "name"),
+            (
+                SUBJECT,
+                _c("session", _S, "capture session", False),
+                _c("quantity", _S, "segment_scale (factor), marker_offset_x_m / _y_m / _z_m "
+                   "(change of the marker's placement, m)", False),
+                _c("name", _S, "scale group or marker", False),
+                _c("value", _F, "value in the quantity's unit"),
             ),
         ),
         Table(

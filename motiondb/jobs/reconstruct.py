@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -13,10 +13,12 @@ import pyarrow.parquet as pq
 from motiondb.db import tables
 from motiondb.formats.mmm import write_mmm
 from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, public_roots, run_batch
+from motiondb.jobs.calibrate import SessionRun
 from motiondb.layout import Layout
-from motiondb.manifest import read_manifest
+from motiondb.manifest import Manifest, read_manifest
 from motiondb.options import Reconstruction
 from motiondb.recon.reconstruct import RECONSTRUCTION_TABLES, fit_problems, reconstruct_motion
+from motiondb.recon.session import read_calibration
 from motiondb.stage import StageStatus, guarded, write_status
 
 STAGE = "reconstruct"
@@ -27,7 +29,8 @@ READS = ("markers", "sensor_frames")
 @dataclass(frozen=True)
 class ReconstructJob:
     """What every motion of a reconstruction batch shares: the results, the options, the
-    digest of the project files it reads (model, marker sets: ``shared``), ingestion's runs."""
+    digest of the project files it reads (model, marker sets: ``shared``), ingestion's runs
+    and the calibrate job's sessions (motiondb.jobs.calibrate)."""
 
     layout: Layout
     options: Reconstruction
@@ -35,13 +38,22 @@ class ReconstructJob:
     ingested: Mapping[str, MotionRun]
     timeout_s: float | None
     log: logging.Logger
+    sessions: Mapping[tuple[str, str], SessionRun] = field(default_factory=dict)
+
+    def _calibrated(self, manifest: Manifest) -> dict[str, SessionRun]:
+        """The motion's subjects that have an ok calibration of its session."""
+        session = manifest.session or manifest.date or ""
+        found = {s.id: self.sessions.get((s.id, session)) for s in manifest.subjects}
+        return {k: run for k, run in found.items() if run is not None and run.status == "ok"}
 
     def fingerprint(self, motion_id: str) -> str:
-        """The manifest's capture digest, the checksums of the tables read, the options."""
+        """The manifest's capture digest, the checksums of the tables read and of the
+        calibrations used, the options."""
         manifest = read_manifest(self.layout.manifest(motion_id))
         outputs = self.ingested[motion_id].outputs
+        used = {k: run.outputs.get(".json") for k, run in self._calibrated(manifest).items()}
         return fingerprint(STAGE, self.shared, self.options, manifest.capture_digest(),
-                           [outputs.get(f"{name}.parquet") for name in READS])
+                           [outputs.get(f"{name}.parquet") for name in READS], sorted(used.items()))
 
     def run(self, motion_id: str) -> str:
         """Reconstruct one motion; write its tables, MMM file and status; its status."""
@@ -50,9 +62,13 @@ class ReconstructJob:
         roots = public_roots(layout, manifest.raw_root)
 
         def work():
+            calibrations = {
+                subject_id: read_calibration(layout.calibration(
+                    subject_id, run.session).read_text(encoding="utf-8"))
+                for subject_id, run in self._calibrated(manifest).items()}
             produced, motions, fits = reconstruct_motion(
                 manifest, pq.read_table(layout.motion_table(motion_id, "markers")),
-                self.options.ik, self.options.calibrate, self.options.object_max_gap_s,
+                self.options.ik, calibrations, self.options.object_max_gap_s,
                 pq.read_table(layout.motion_table(motion_id, "sensor_frames")),
             )
             write_mmm(layout.mmm(motion_id), motions)

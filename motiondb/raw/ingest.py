@@ -427,7 +427,7 @@ def _known(root: Path, spec: MotionSpec, subject: Callable[[str], Subject],
             tuple(ObjectMarker(m.name, tuple(m.position_m)) for m in model.markers),
             o.prefix, parts))
     return Manifest(
-        spec.id, "ok", raw_root=str(root), date=spec.date.isoformat(),
+        spec.id, "ok", raw_root=str(root), date=spec.date.isoformat(), session=spec.session,
         institution=spec.institution, project=spec.project,
         subjects=tuple(subjects), objects=tuple(objects),
         files=tuple(_file_entry(root, spec.id, f, checksums) for f in spec.files),

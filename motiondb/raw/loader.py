@@ -342,6 +342,7 @@ def _motion_from(
     return MotionSpec(
         id=motion_id,
         date=date.fromisoformat(doc["date"]),
+        session=doc.get("session", doc["date"]),
         institution=doc["institution"],
         project=doc["project"],
         subjects=tuple(

@@ -207,6 +207,7 @@ class MotionSpec(_Record):
 
     id: str
     date: date
+    session: str
     institution: str
     project: str
     subjects: tuple[MotionSubject, ...]

@@ -13,15 +13,14 @@ import pyarrow as pa
 
 from motiondb.body import markersets
 from motiondb.body.kinematics import Kinematics, build
-from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, MarkerSet, load_model, scale
+from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, MarkerSet
 from motiondb.db import tables
-from motiondb.errors import MotionDBError
 from motiondb.formats.mmm import MMMMotion, SensorStream
 from motiondb.layout import stage_tables
 from motiondb.manifest import Manifest
-from motiondb.recon.calibration import Calibration, CalibrationOptions, calibrate
 from motiondb.recon.ik import FrameFit, IKOptions, Solver
 from motiondb.recon.objects import ObjectFit, fit_object
+from motiondb.recon.session import SessionCalibration, session_model
 
 MODEL_FILE = "model/mmm.urdf"
 """The MMM reference model (1 m, 1 kg; scaled by each motion's ModelProcessorConfig) in a
@@ -42,7 +41,9 @@ class SubjectFit:
     fit: FrameFit
     seconds: float
     times: np.ndarray
-    calibration: Calibration | None = None
+    calibration: SessionCalibration | None = None
+    calibration_frames: frozenset[int] = frozenset()
+    """The frames of this motion the calibration was fitted on (in-sample)."""
 
 
 def marker_matrix(
@@ -70,28 +71,23 @@ def fit_subject(
     markers: np.ndarray,
     rate_hz: float,
     options: IKOptions,
-    calibrate_subject: bool = False,
+    calibration: SessionCalibration | None = None,
+    motion_id: str = "",
 ) -> SubjectFit:
     """Fit one subject's markers (in the marker set's order) on the height-scaled model or,
-    with ``calibrate_subject``, on the model calibrated to these markers."""
-    body = scale(load_model(), height_m, mass_kg)
-    calibration = None
-    if calibrate_subject:
-        try:
-            calibration = calibrate(
-                body, marker_model, markers, rate_hz, options=CalibrationOptions(ik=options)
-            )
-        except MotionDBError as exc:
-            raise MotionDBError(f"subject {subject_id} ({marker_model.name} markers): "
-                                f"{exc}") from exc
-        body, marker_model = calibration.body, calibration.markers
+    with its session ``calibration`` (of the same marker set), on the calibrated model; the
+    frames of ``motion_id`` the calibration was fitted on are marked in-sample."""
+    if calibration is not None and calibration.marker_set != marker_model.name:
+        calibration = None  # its offsets are another marker set's
+    body, marker_model = session_model(height_m, mass_kg, marker_model, calibration)
     kin = build(body, marker_model)
     solver = Solver(kin, options)
     start = time.perf_counter()
     fit = solver.fit(markers, rate_hz)
     seconds = time.perf_counter() - start
     times = np.arange(len(markers)) / rate_hz
-    return SubjectFit(subject_id, kin, fit, seconds, times, calibration)
+    used = calibration.frames_of(motion_id) if calibration is not None else frozenset()
+    return SubjectFit(subject_id, kin, fit, seconds, times, calibration, used)
 
 
 def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str, pa.Table]:
@@ -99,6 +95,7 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
     fit, kin = result.fit, result.kin
     n = len(fit.q)
     frames = np.arange(n, dtype=np.int32)
+    in_sample = np.isin(frames, sorted(result.calibration_frames))
     base = {
         "motion_id": [motion_id] * n,
         "subject_id": [result.subject_id] * n,
@@ -140,9 +137,13 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
             "max_error_m": fit.max_error_m,
             "markers_used": fit.markers_used,
             "iterations": fit.iterations,
+            "calibration_frame": in_sample,
         },
     )
     fitted = fit.fitted
+    held_out = fitted & ~in_sample
+    role = ("none" if result.calibration is None
+            else "source" if motion_id in result.calibration.source_motions else "held_out")
     summary = tables.to_arrow(
         "fit_summary",
         {
@@ -154,6 +155,10 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
             "mean_error_m": [float(np.nanmean(fit.mean_error_m)) if fitted.any() else None],
             "worst_frame_error_m": [float(np.nanmax(fit.mean_error_m)) if fitted.any() else None],
             "max_error_m": [float(np.nanmax(fit.max_error_m)) if fitted.any() else None],
+            "calibration": [role],
+            "held_out_frames": [int(held_out.sum())],
+            "held_out_mean_error_m": [float(np.mean(fit.mean_error_m[held_out]))
+                                      if held_out.any() else None],
         },
     )
     return {
@@ -176,8 +181,9 @@ def fit_problems(fits: Sequence[SubjectFit]) -> list[str]:
 
 
 def calibration_table(motion_id: str, result: SubjectFit) -> pa.Table:
-    """A subject's calibration (empty when not calibrated): scale factors by group, marker
-    shifts (m) and the IK error on the calibration frames before and after."""
+    """The session calibration a subject was fitted on (empty when none): scale factors by
+    group, the norm of each marker's offset change (m) and the calibration's in-sample mean
+    marker error on its frames before and after."""
     cal = result.calibration
     rows: list[tuple[str, str, float]] = []
     if cal is not None:
@@ -188,7 +194,7 @@ def calibration_table(motion_id: str, result: SubjectFit) -> pa.Table:
         rows += [("segment_scale", g, float(v)) for g, v in sorted(cal.scale_factors.items())]
         rows += [
             ("marker_shift_m", m, float(np.linalg.norm(v)))
-            for m, v in sorted(cal.local_shift_m.items())
+            for m, v in sorted(cal.offset_changes_m.items())
         ]
     return tables.to_arrow(
         "subject_calibration",
@@ -230,22 +236,23 @@ def reconstruct(
     subjects: Mapping[str, tuple[float, float, MarkerSet]],
     objects: Mapping[str, tuple[tuple[str, ...], np.ndarray]],
     options: IKOptions,
-    calibrate_subject: bool = False,
+    calibrations: Mapping[str, SessionCalibration] | None = None,
     object_max_gap_s: float = 0.1,
 ) -> tuple[dict[str, pa.Table], list[SubjectFit], list[ObjectFit]]:
     """All reconstruction tables of one motion of ``n_frames`` frames at ``rate_hz``.
 
     ``subjects`` maps subject ids to (height m, mass kg, marker set), ``objects`` maps object
     ids to (marker names, marker positions in the object frame), both in the motion's order;
-    ``calibrate_subject`` calibrates each subject's model to its markers first; object pose
-    gaps up to ``object_max_gap_s`` are interpolated.
+    ``calibrations``: the session calibration of each subject that has one (the others are
+    fitted on the height-scaled model); object pose gaps up to ``object_max_gap_s`` are
+    interpolated.
     """
     subject_fits = []
     parts: dict[str, list[pa.Table]] = {name: [] for name in RECONSTRUCTION_TABLES}
     for subject_id, (height, mass, marker_set) in subjects.items():
         matrix = marker_matrix(markers, subject_id, marker_set.labels, n_frames)
         result = fit_subject(subject_id, height, mass, marker_set, matrix, rate_hz, options,
-                             calibrate_subject)
+                             (calibrations or {}).get(subject_id), motion_id)
         subject_fits.append(result)
         parts["subject_calibration"].append(calibration_table(motion_id, result))
         for name, table in subject_tables(motion_id, result, options.solver).items():
@@ -341,13 +348,13 @@ def reconstruct_motion(
     manifest: Manifest,
     markers: pa.Table,
     options: IKOptions,
-    calibrate_subject: bool = False,
+    calibrations: Mapping[str, SessionCalibration] | None = None,
     object_max_gap_s: float = 0.1,
     sensor_frames: pa.Table | None = None,
 ) -> tuple[dict[str, pa.Table], list[MMMMotion], list[SubjectFit]]:
     """Reconstruct an ingested motion from its manifest (subject sizes and marker sets, object
-    marker layouts) and its markers; returns the tables, the MMM motions (with the
-    ``sensor_frames`` streams) and the subject fits."""
+    marker layouts) and its markers on the subjects' session ``calibrations``; returns the
+    tables, the MMM motions (with the ``sensor_frames`` streams) and the subject fits."""
     documents = {s.marker_set: (s.marker_set_file, s.marker_set_document)
                  for s in manifest.subjects if s.marker_set_document is not None}
     sets = markersets.resolve({s.marker_set for s in manifest.subjects}, documents)
@@ -356,7 +363,7 @@ def reconstruct_motion(
                       np.array([m.position_m for m in o.markers])) for o in manifest.objects}
     produced, subject_fits, object_fits = reconstruct(
         manifest.motion_id, manifest.n_frames, manifest.rate_hz, markers, subjects, objects,
-        options, calibrate_subject, object_max_gap_s,
+        options, calibrations, object_max_gap_s,
     )
     n = manifest.n_frames
     observed = {

@@ -91,10 +91,13 @@ GROUP BY ms.subject_id ORDER BY ms.subject_id""",
     ),
     SqlExample(
         "Motions with the largest marker error",
-        "The five subject fits with the largest mean marker error (mm).",
-        """SELECT motion_id, subject_id, round(mean_error_m * 1000, 3) AS mean_error_mm,
+        "The five subject fits with the largest mean marker error (mm) on the frames no "
+        "calibration was fitted on.",
+        """SELECT motion_id, subject_id, calibration,
+       round(held_out_mean_error_m * 1000, 3) AS mean_error_mm,
        round(worst_frame_error_m * 1000, 3) AS worst_frame_mm
-FROM fit_summary ORDER BY mean_error_m DESC, motion_id, subject_id LIMIT 5""",
+FROM fit_summary
+ORDER BY held_out_mean_error_m DESC, motion_id, subject_id LIMIT 5""",
     ),
 )
 

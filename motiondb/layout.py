@@ -17,6 +17,7 @@ once. A results folder holds::
     calibrations/<subject>/<session>.json  a subject's calibration of one capture session
     calibrations/<subject>/<session>.urdf, .osim  its calibrated model
     calibrations/record.json         the calibrate job's record (each session's status, sources)
+    calibrations/state.json, members.json  the last record and the manifests' subjects (local)
     tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
     tables/<table>/<batch>.parquet   the partitioned tables (PER_MOTION_TABLES), a file per batch
     reports/                         run.json, failures.csv, privacy.json

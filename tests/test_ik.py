@@ -182,26 +182,6 @@ def test_fit_command_on_c3d_and_mmm_xml(sample_dataset: Path, tmp_path: Path, ca
     assert main(["fit", str(tmp_path / "missing.c3d"), "--height", "1.6", "--mass", "50"]) == 2
 
 
-def test_subject_calibration_switch_in_reconstruction(sample_dataset: Path) -> None:
-    from motiondb.recon.reconstruct import calibration_table, fit_subject
-
-    recording = c3d.read_c3d(sample_dataset / "motions" / "walk_slow" / "walk_slow.c3d")
-    kin = subject_kinematics("s01")
-    markers = recording.markers[:80, [recording.labels.index(n) for n in kin.marker_names]]
-    kit = load_marker_sets()["kit"]
-    plain = fit_subject("s01", 1.62, 55.0, kit, markers, 100.0, IKOptions())
-    calibrated = fit_subject("s01", 1.62, 55.0, kit, markers, 100.0, IKOptions(),
-                             calibrate_subject=True)
-    assert plain.calibration is None and calibration_table("m", plain).num_rows == 0
-    cal = calibrated.calibration
-    assert all(abs(v - 1.0) < 0.01 for v in cal.scale_factors.values())  # the model is exact
-    assert cal.error_after_m <= cal.error_before_m + 1e-5
-    rows = calibration_table("m", calibrated).to_pylist()
-    assert {r["quantity"] for r in rows} == {"error_before_m", "error_after_m", "segment_scale",
-                                             "marker_shift_m"}
-    assert np.nanmean(calibrated.fit.mean_error_m) < 0.001
-
-
 def _fast_motion(kin, solver: Solver, frames: int, rate_hz: float) -> np.ndarray:
     """A fast synthetic motion: every joint swings at 2 Hz over half its range, the root runs
     at 3 m/s and turns at 1 turn/s."""

@@ -3,7 +3,7 @@
 
 One job for the dataset (a session's motions fall into any batch). It reads the motions'
 manifests (each only when ingestion wrote it anew: ``calibrations/members.json`` keeps what the
-last job read, by the manifest's SHA-256), groups the subjects' motions by session, and for
+last job read, by the manifest's SHA-256; ``calibrations/state.json`` its last record), groups the subjects' motions by session, and for
 every session whose inputs changed (its sources' marker tables, the subject's size and marker
 set, the options, MotionDB's version and the model) fits the calibration again; the others
 are kept. A session whose calibration fails is recorded as failed, and its motions are fitted
@@ -75,7 +75,8 @@ class SessionRun:
 
 
 def read_calibration_record(path: str | Path) -> dict[tuple[str, str], SessionRun]:
-    """The sessions of a calibrate record by (subject id, session); none when missing."""
+    """The sessions of a calibrate record (or of the job's state, the last record it wrote)
+    by (subject id, session); none when missing or unreadable."""
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -132,11 +133,13 @@ class CalibrateJob:
 
     def fingerprint(self, subject_id: str, sources: tuple[str, ...],
                     first: SessionMember) -> str:
-        """What a session's calibration is made from."""
+        """What a session's calibration is made from: its sources' marker tables (their
+        SHA-256: the markers and their times), the subject's size and marker set, the
+        options (never a local path: a moved dataset keeps its calibrations)."""
         return fingerprint(STAGE, self.shared, self.options.frames, self.ik, subject_id,
                            [first.height_m, first.mass_kg, first.marker_set],
-                           [[m, self.ingested[m].outputs.get("markers.parquet"),
-                             self.ingested[m].outputs.get("manifest.json")] for m in sources])
+                           [[m, self.ingested[m].outputs.get("markers.parquet")]
+                            for m in sources])
 
     def fit(self, subject_id: str, session: str, members: list[SessionMember],
             sources: tuple[str, ...]) -> dict[str, str]:
@@ -163,8 +166,10 @@ class CalibrateJob:
                 for suffix in SUFFIXES}
 
     def run(self) -> list[SessionRun]:
-        """Calibrate every session whose inputs changed; write and return the record."""
-        previous = read_calibration_record(self.layout.calibration_record)
+        """Calibrate every session whose inputs changed; write and return the record (and a
+        copy as the job's state: Snakemake removes a job's outputs before it runs)."""
+        state = self.layout.calibrations / "state.json"
+        previous = read_calibration_record(state)
         runs = []
         groups = self.members() if self.enabled else {}
         for (subject_id, session), members in groups.items():
@@ -194,8 +199,9 @@ class CalibrateJob:
         self._remove_stale({(r.subject_id, r.session) for r in runs})
         doc = {"format": RECORD_FORMAT, "enabled": self.enabled,
                "sessions": [r.as_json() for r in runs]}
-        write_atomic(self.layout.calibration_record,
-                     json.dumps(doc, indent=1, sort_keys=True) + "\n")
+        text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
+        write_atomic(self.layout.calibration_record, text)
+        write_atomic(state, text)
         return runs
 
     def _still_there(self, subject_id: str, session: str, outputs: Mapping[str, str]) -> bool:

@@ -14,7 +14,8 @@ beside the raw data in ``ground_truth/`` for tests and benchmarks (not part of t
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Sequence
+import json
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -30,6 +31,7 @@ from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.files import write_atomic
 from motiondb.formats.c3d_writer import AnalogChannel, ForcePlate, write_c3d
 from motiondb.media.video import PointGroup, render_stick_figure
+from motiondb.recon.calibration import calibrated_model, scale_groups
 from motiondb.sample import synthetic as sy
 
 RATE_HZ = 100.0
@@ -226,10 +228,37 @@ class Take:
     meta: dict = field(default_factory=dict)
 
 
-def subject_kinematics(subject: str, marker_set: str = "kit") -> Kinematics:
-    """Kinematics of a sample subject's scaled model with its marker set."""
+def subject_kinematics(subject: str, marker_set: str = "kit",
+                       perturbation: Mapping[str, Mapping] | None = None) -> Kinematics:
+    """Kinematics of a sample subject's scaled model with its marker set; with a
+    ``perturbation`` (:data:`PERTURBATION`'s form), the model whose segments of each scale group
+    are that much longer and whose markers sit that far from their places (m, segment frame):
+    the subject as it really is, which only a calibration can find."""
     spec = SUBJECTS[subject]
-    return build(scale(load_model(), spec["height"], spec["mass"]), load_marker_sets()[marker_set])
+    body = scale(load_model(), spec["height"], spec["mass"])
+    markers = load_marker_sets()[marker_set]
+    if perturbation is not None:
+        factors = perturbation["scale_factors"]
+        segments = {segment: factors[group] for group, members in scale_groups(body).items()
+                    if group in factors for segment in members}
+        body, markers = calibrated_model(body, markers, segments,
+                                         perturbation["offset_changes_m"])
+    return build(body, markers)
+
+
+SAMPLE_DATE = "2026-11-02"
+"""The date of every sample motion, so their session (motion.yaml has no session)."""
+PERTURBATION: dict[str, dict] = {
+    "scale_factors": {"trunk": 1.03, "upper_arm": 1.04, "forearm": 0.95, "thigh": 1.05,
+                      "shank": 0.96},
+    "offset_changes_m": {"LKNE": (0.0, 0.012, 0.0), "RKNE": (0.0, -0.010, 0.006),
+                         "LASI": (0.010, 0.0, 0.0), "RANK": (0.0, 0.0, 0.008),
+                         "LWTS": (0.008, 0.0, 0.0), "RFHD": (0.0, 0.010, 0.0),
+                         "C7": (-0.008, 0.0, 0.0), "RMT5": (0.0, -0.008, 0.0)},
+}
+"""The calibration sample's subject as it really is (:func:`write_calibration_sample`): scale
+factors by scale group (motiondb.recon.calibration.scale_groups) and marker offset changes
+(m, in the marker's segment frame)."""
 
 
 def _path(
@@ -265,9 +294,10 @@ def _gait(
     running: bool = False,
     ground: sy.Ground = sy.flat,
     step_width: float = 0.16,
+    perturbation: Mapping[str, Mapping] | None = None,
     **path_options: object,
 ) -> SubjectTake:
-    kin = subject_kinematics(subject)
+    kin = subject_kinematics(subject, perturbation=perturbation)
     path = _path(times, speed, step_frequency=step_frequency, **path_options)
     feet = sy.gait_footsteps(
         path,
@@ -570,8 +600,9 @@ def _standing_with_hands(
     seconds: float,
     hands: Callable[[np.ndarray, Kinematics], dict[str, np.ndarray]],
     curves: dict[str, Callable[[np.ndarray], np.ndarray]],
+    perturbation: Mapping[str, Mapping] | None = None,
 ) -> Take:
-    kin = subject_kinematics(subject)
+    kin = subject_kinematics(subject, perturbation=perturbation)
     times = sy.frame_times(seconds, RATE_HZ)
     w = 0.09 * kin.body.height / 1.75
     path = sy.Path2D(
@@ -973,7 +1004,7 @@ def _write_take(
         ],
         "objects": [{"id": o, "prefix": ""} for o in take.objects],
         "tags": meta["tags"],
-        "date": "2026-11-02",
+        "date": SAMPLE_DATE,
         "institution": "motiondb-lab",
         "project": "sample",
         "comment": meta["comment"],
@@ -1054,6 +1085,58 @@ def write_sample(root: str | Path, only: Collection[int] | None = None) -> list[
         take = make()
         _write_take(root, take, meta, np.random.default_rng(SEED + 100 + i))
         ids.append(take.motion_id)
+    return ids
+
+
+CALIBRATION_SUBJECT = "s02"
+
+
+def _reach(motion_id: str, seconds: float, phase: float) -> Take:
+    """The calibration subject standing and reaching forward, up and out with both hands in
+    turn (elbows flexing and stretching: what tells forearm from upper-arm length)."""
+
+    def hands(times: np.ndarray, kin: Kinematics) -> dict[str, np.ndarray]:
+        size = kin.body.height / 1.75
+        out = {}
+        for k, side in enumerate("rl"):
+            rest = _rest_hand(kin, side)
+            sign = 1.0 if side == "r" else -1.0
+            angle = 2 * np.pi * 0.4 * times + phase + k * np.pi
+            reach = size * np.stack([sign * (0.10 + 0.12 * np.cos(angle)),
+                                     0.22 + 0.18 * np.sin(angle),
+                                     0.15 + 0.20 * np.sin(0.5 * angle) ** 2], 1)
+            out[side] = rest + sy.smoothstep(times / 0.6)[:, None] * reach
+        return out
+
+    return _standing_with_hands(motion_id, CALIBRATION_SUBJECT, seconds, hands, {},
+                                perturbation=PERTURBATION)
+
+
+def write_calibration_sample(root: str | Path, n_motions: int = 4, seconds: float = 3.0
+                             ) -> list[str]:
+    """Write ``n_motions`` motions of one subject in one session whose real body and marker
+    placement differ from the height-scaled model (:data:`PERTURBATION`), walks at several
+    speeds and reaching, without video; the truth goes to ``ground_truth/calibration.json``
+    (subject, session, scale factors by group, marker offset changes in m)."""
+    root = Path(root)
+    _write_common(root)
+    ids = []
+    for i in range(n_motions):
+        speed = (0.7, 1.0, 1.3, 1.6)[i % 4]
+        if i % 2:
+            take = _reach(f"calib_reach_{i:02d}", seconds, phase=0.9 * i)
+            meta = {"tags": ["motion/manipulation"], "comment": "Reaching (calibration sample)."}
+        else:
+            take = _walk(f"calib_walk_{i:02d}", CALIBRATION_SUBJECT, speed, seconds,
+                         perturbation=PERTURBATION, yaw0=0.7 * i)
+            meta = {"tags": ["walk"], "comment": f"Walk at {speed:.1f} m/s (calibration sample)."}
+        _write_take(root, take, meta, np.random.default_rng(SEED + 2000 + i), video=False)
+        ids.append(take.motion_id)
+    truth = {"subject_id": CALIBRATION_SUBJECT, "session": SAMPLE_DATE,
+             "scale_factors": PERTURBATION["scale_factors"],
+             "offset_changes_m": {k: list(v) for k, v in PERTURBATION["offset_changes_m"].items()}}
+    write_atomic(root / "ground_truth" / "calibration.json",
+                 json.dumps(truth, indent=1, sort_keys=True) + "\n")
     return ids
 
 

@@ -1,0 +1,215 @@
+"""Subject calibration per capture session (motiondb.recon.session, rules/calibrate.smk): fitted
+once on some motions of a session, every motion of the session reconstructed on it, errors
+reported on frames the calibration did not see; the generator's perturbed subject gives the
+truth, real KIT markers the held-out check."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import project_files
+
+from motiondb.body.model import load_marker_sets, load_model, scale
+from motiondb.formats.mmm import read_mmm
+from motiondb.jobs.calibrate import read_calibration_record
+from motiondb.layout import Layout
+from motiondb.manifest import read_manifest
+from motiondb.recon.ik import IKOptions
+from motiondb.recon.reconstruct import fit_subject, marker_matrix
+from motiondb.recon.session import (
+    SessionMember,
+    calibrate_session,
+    calibration_document,
+    choose_sources,
+    document_text,
+    read_calibration,
+    session_groups,
+)
+from motiondb.resources import PROJECT_ROOT
+from motiondb.sample.writer import write_calibration_sample
+
+SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
+
+
+def test_sources_are_spread_over_the_session_and_kept() -> None:
+    members = [f"m{i}" for i in range(7)]
+    assert choose_sources(members, None, 3, False) == ("m0", "m3", "m6")
+    assert choose_sources(members[:2], None, 3, False) == ("m0", "m1")
+    # a motion added to the session: the sources stay, unless the session is refitted
+    grown = [*members, "m7"]
+    assert choose_sources(grown, ("m0", "m3", "m6"), 3, False) == ("m0", "m3", "m6")
+    assert choose_sources(grown, ("m0", "m3", "m6"), 3, True) == ("m0", "m4", "m7")
+    # a source removed from the session: picked again
+    assert choose_sources(["m1", "m2", "m3"], ("m0", "m3"), 2, False) == ("m1", "m3")
+
+
+def test_motions_group_by_subject_and_session() -> None:
+    def member(motion_id: str) -> SessionMember:
+        return SessionMember(motion_id, 1.7, 70.0, "kit")
+
+    groups = session_groups([("s1", "a", member("m2")), ("s1", "a", member("m1")),
+                             ("s2", "a", member("m1")), ("s1", "b", member("m3"))])
+    assert list(groups) == [("s1", "a"), ("s1", "b"), ("s2", "a")]
+    assert [m.motion_id for m in groups["s1", "a"]] == ["m1", "m2"]
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The generator's calibration sample (one subject whose body and marker placement differ
+    from the height-scaled model, one session) through the workflow with calibration on, two
+    of its four motions as sources."""
+    raw = tmp_path_factory.mktemp("raw")
+    write_calibration_sample(raw)
+    results = tmp_path_factory.mktemp("results")
+    with project_files():
+        run = subprocess.run(_command(raw, results), cwd=PROJECT_ROOT, capture_output=True,
+                             text=True)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return raw, results
+
+
+def _command(raw: Path, results: Path) -> list[str]:
+    return [SNAKEMAKE, "--nolock", "--cores", "2", "--config", f"raw={raw}",
+            f"results={results}", 'ik={"calibrate": true}', "calibration={motions: 2}",
+            "jobs={batches: 2}"]
+
+
+def _truth(raw: Path) -> dict:
+    return json.loads((raw / "ground_truth" / "calibration.json").read_text())
+
+
+def test_the_perturbed_subject_is_recovered(calibrated: tuple[Path, Path]) -> None:
+    raw, results = calibrated
+    truth = _truth(raw)
+    values = pq.read_table(Layout(results).table("calibration_values")).to_pylist()
+    scales = {r["name"]: r["value"] for r in values if r["quantity"] == "segment_scale"}
+    for group, factor in scales.items():
+        assert factor == pytest.approx(truth["scale_factors"].get(group, 1.0), rel=0.02), group
+    offsets: dict[str, list[float]] = {}
+    for r in sorted(values, key=lambda r: r["quantity"]):
+        if r["quantity"].startswith("marker_offset_"):
+            offsets.setdefault(r["name"], []).append(r["value"])
+    assert len(offsets) == 53
+    errors = {m: np.linalg.norm(np.subtract(v, truth["offset_changes_m"].get(m, (0, 0, 0))))
+              for m, v in offsets.items()}
+    print("recovered scales", {g: round(f, 4) for g, f in scales.items()},
+          "largest offset errors (mm)",
+          sorted(((m, round(e * 1e3, 1)) for m, e in errors.items()), key=lambda x: -x[1])[:4])
+    assert max(errors.values()) < 0.005
+
+
+def test_held_out_motions_fit_far_better_on_the_session_calibration(
+        calibrated: tuple[Path, Path]) -> None:
+    """Out of sample: the motions the calibration never saw, against the height-scaled model
+    fitted to the same markers."""
+    _, results = calibrated
+    layout = Layout(results)
+    summary = pq.read_table(layout.table("fit_summary")).to_pylist()
+    roles = {r["motion_id"]: r["calibration"] for r in summary}
+    assert sorted(roles.values()) == ["held_out", "held_out", "source", "source"]
+    (calibration,) = pq.read_table(layout.table("calibrations")).to_pylist()
+    assert calibration["status"] == "ok" and calibration["motions"] == 4
+    assert set(calibration["source_motions"].split(",")) == {
+        m for m, role in roles.items() if role == "source"}
+    kit = load_marker_sets()["kit"]
+    for row in summary:
+        frames = pq.read_table(layout.motion_table(row["motion_id"], "fit_frames")).to_pylist()
+        in_sample = [f["frame"] for f in frames if f["calibration_frame"]]
+        assert (row["held_out_frames"] == row["frames_fitted"] - len(in_sample))
+        if row["calibration"] == "held_out":
+            assert not in_sample
+            manifest = read_manifest(layout.manifest(row["motion_id"]))
+            markers = marker_matrix(pq.read_table(layout.motion_table(row["motion_id"],
+                                                                      "markers")),
+                                    "s02", kit.labels, manifest.n_frames)
+            plain = fit_subject("s02", 1.78, 76.0, kit, markers, manifest.rate_hz, IKOptions())
+            before = float(np.mean(plain.fit.mean_error_m))
+            print(f"{row['motion_id']}: held-out mean marker error {before * 1e3:.2f} mm "
+                  f"(height-scaled) -> {row['held_out_mean_error_m'] * 1e3:.2f} mm")
+            assert row["held_out_mean_error_m"] < 0.6 * before
+        else:
+            assert 0 < len(in_sample) <= 20
+
+
+def test_a_new_motion_of_the_session_does_not_recalibrate(calibrated: tuple[Path, Path],
+                                                          tmp_path: Path) -> None:
+    raw, results = calibrated
+    copy_raw, copy_results = tmp_path / "raw", tmp_path / "results"
+    shutil.copytree(raw, copy_raw)
+    shutil.copytree(results, copy_results, symlinks=True)
+    before = read_calibration_record(Layout(copy_results).calibration_record)
+    walk = copy_raw / "motions" / "calib_walk_00"
+    shutil.copytree(walk, copy_raw / "motions" / "calib_walk_04")
+    (copy_raw / "motions" / "calib_walk_04" / "calib_walk_00.c3d").rename(
+        copy_raw / "motions" / "calib_walk_04" / "calib_walk_04.c3d")
+    spec = (copy_raw / "motions" / "calib_walk_04" / "motion.yaml")
+    spec.write_text(spec.read_text().replace("calib_walk_00.c3d", "calib_walk_04.c3d"))
+    with project_files():
+        run = subprocess.run(_command(copy_raw, copy_results), cwd=PROJECT_ROOT,
+                             capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-3000:]
+    after = read_calibration_record(Layout(copy_results).calibration_record)
+    (key,) = after
+    assert after[key].fingerprint == before[key].fingerprint
+    assert after[key].outputs == before[key].outputs and len(after[key].motions) == 5
+    summary = {r["motion_id"]: r for r in pq.read_table(
+        Layout(copy_results).table("fit_summary")).to_pylist()}
+    assert summary["calib_walk_04"]["calibration"] == "held_out"
+
+
+def test_calibration_documents_round_trip(tmp_path: Path) -> None:
+    """A document read back gives the model the calibration fitted (URDF-free check)."""
+    kit = load_marker_sets()["kit"]
+    body = scale(load_model(), 1.7, 70.0)
+    from motiondb.body import kinematics
+
+    kin = kinematics.build(body, kit)
+    rng = np.random.default_rng(4)
+    q = np.tile(kin.neutral(), (30, 1))
+    q[:, 6:] += rng.normal(0.0, 0.2, (30, kin.nq - 6))
+    observed = np.stack([kinematics.marker_positions(kin, x) for x in q])
+    cal, refs = calibrate_session(body, kit, [observed[:15], observed[15:]], 10.0, 10)
+    assert all(0 <= f < 15 for _, f in refs) and {s for s, _ in refs} <= {0, 1}
+    doc = calibration_document("s9", "day-1", SessionMember("a", 1.7, 70.0, "kit"), cal,
+                               ("a", "b"), refs, 2)
+    read = read_calibration(document_text(doc))
+    assert read.frames_of("a") | read.frames_of("b") and read.scale_factors == cal.scale_factors
+    assert read.offset_changes_m == {k: tuple(v) for k, v in cal.offset_changes_m.items()}
+
+
+def test_real_kit_markers_held_out_in_time(shared_data: Path) -> None:
+    """A real KIT recording split in time: the session is calibrated on its first half and the
+    second half (never seen) is fitted on it, against the height-scaled model."""
+    kit = load_marker_sets()["kit"]
+    for name in ("Cut_files_motions_3021_Cut1_c_0_05cm_03.xml",
+                 "Pour_files_motions_2967_Pour1_cs_ms_0_20l_04.xml"):
+        motion = next(m for m in read_mmm(shared_data / "mmm" / "kit-bimanual" / name)
+                      if m.name.startswith("true_") and m.height_m is not None)
+        observed = np.full((len(motion.markers_m), len(kit.labels), 3), np.nan)
+        for k, label in enumerate(kit.labels):  # a marker the recording lacks stays missing
+            if label in motion.marker_names:
+                observed[:, k] = motion.markers_m[:, motion.marker_names.index(label)]
+        half = len(observed) // 2
+        body = scale(load_model(), motion.height_m, motion.mass_kg)
+        cal, _ = calibrate_session(body, kit, [observed[:half]], 10.0, 20)
+        doc = calibration_document("kit", "s", SessionMember("first", motion.height_m,
+                                                             motion.mass_kg, "kit"),
+                                   cal, ("first",), [(0, f) for f in cal.frames], 2)
+        session = read_calibration(document_text(doc))
+        rest = observed[half:]
+        plain = fit_subject("kit", motion.height_m, motion.mass_kg, kit, rest, 10.0, IKOptions())
+        fitted = fit_subject("kit", motion.height_m, motion.mass_kg, kit, rest, 10.0,
+                             IKOptions(), session, "second")
+        assert not fitted.calibration_frames
+        before = float(np.mean(plain.fit.mean_error_m))
+        after = float(np.mean(fitted.fit.mean_error_m))
+        print(f"KIT {name[:30]}: second half ({len(rest)} frames) {before * 1e3:.1f} mm "
+              f"(height-scaled) -> {after * 1e3:.1f} mm on the first half's calibration")
+        assert after < 0.6 * before

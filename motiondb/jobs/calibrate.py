@@ -3,10 +3,10 @@
 
 One job for the dataset (a session's motions fall into any batch). It reads the motions'
 manifests (each only when ingestion wrote it anew: ``calibrations/members.json`` keeps what the
-last job read, by the manifest's SHA-256; ``calibrations/state.json`` its last record), groups the subjects' motions by session, and for
-every session whose inputs changed (its sources' marker tables, the subject's size and marker
-set, the options, MotionDB's version and the model) fits the calibration again; the others
-are kept. A session whose calibration fails is recorded as failed, and its motions are fitted
+last job read, by the manifest's SHA-256; ``calibrations/state.json`` its last record), groups
+the subjects' motions by session, and for every session whose inputs changed (its sources'
+marker tables, the subject's size and marker set, the options, MotionDB's version and the
+model) fits the calibration again; the others are kept. A session whose calibration fails is recorded as failed, and its motions are fitted
 on the height-scaled model. With calibration switched off the record lists no session.
 
 Outputs per session: ``calibrations/<subject>/<session>.json`` (the document) and the

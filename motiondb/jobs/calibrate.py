@@ -6,8 +6,9 @@ manifests (each only when ingestion wrote it anew: ``calibrations/members.json``
 last job read, by the manifest's SHA-256; ``calibrations/state.json`` its last record), groups
 the subjects' motions by session, and for every session whose inputs changed (its sources'
 marker tables, the subject's size and marker set, the options, MotionDB's version and the
-model) fits the calibration again; the others are kept. A session whose calibration fails is recorded as failed, and its motions are fitted
-on the height-scaled model. With calibration switched off the record lists no session.
+model) fits the calibration again; the others are kept. A session whose calibration fails is
+recorded as failed, and its motions are fitted on the height-scaled model. With calibration
+switched off the record lists no session.
 
 Outputs per session: ``calibrations/<subject>/<session>.json`` (the document) and the
 calibrated model as ``.urdf`` and ``.osim``; the job's record (``calibrations/record.json``)

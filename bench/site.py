@@ -38,7 +38,7 @@ from motiondb.web.site import BuildReport, build_site
 TARGET_S = 120.0
 EMPTY = ("markers", "analog", "force_plates", "imu", "events", "root_poses", "joint_angles",
          "fit_frames", "object_poses", "subject_calibration", "anthropometrics",
-         "object_markers")
+         "object_markers", "calibrations", "calibration_values")
 
 
 def _path(root: Path, name: str) -> Path:
@@ -113,6 +113,9 @@ def write_synthetic(root: Path, n_motions: int, seed: int = 6) -> None:
         "frames": (durations * 100).astype(int).tolist(),
         "frames_fitted": (durations * 100).astype(int).tolist(),
         "mean_error_m": errors.tolist(), "worst_frame_error_m": (errors * 1.5).tolist(),
+        "calibration": ["none"] * n_motions,
+        "held_out_frames": (durations * 100).astype(int).tolist(),
+        "held_out_mean_error_m": errors.tolist(),
         "max_error_m": (errors * 3).tolist()})
     rows("fit_quality", {"category": ["walk"], "motions": [n_motions],
                          "frames": [int((durations * 100).sum())],

@@ -11,14 +11,21 @@ import pytest
 import yaml
 
 from motiondb.body.markersets import resolve
-from motiondb.body.model import load_marker_sets
+from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.commands import validate
 from motiondb.errors import DatasetError
 from motiondb.raw.ingest import ingest_motion
 from motiondb.raw.loader import load_motion, load_object, load_subject
 from motiondb.raw.markersets import dataset_documents, known_ids, labels
 from motiondb.recon.ik import IKOptions
-from motiondb.recon.reconstruct import reconstruct_motion
+from motiondb.recon.reconstruct import marker_matrix, reconstruct_motion
+from motiondb.recon.session import (
+    SessionMember,
+    calibrate_session,
+    calibration_document,
+    document_text,
+    read_calibration,
+)
 from motiondb.sample.writer import write_scale_sample
 
 # OpenSim's gait markers (walking2.c3d): anatomical ones at the model's landmarks (shifted
@@ -113,19 +120,27 @@ def test_opensim_gait_markers_are_reconstructed(walking: Path) -> None:
     markers = ingested.tables["markers"]
     seen = markers.to_pandas().dropna(subset=["x_m"]).groupby("frame").size()
     fittable = int((seen >= 22).sum())  # the walker enters and leaves the capture volume
+    documents = {subject.marker_set: (subject.marker_set_file, subject.marker_set_document)}
+    marker_model = resolve([subject.marker_set], documents)[subject.marker_set]
+    observed = marker_matrix(markers, subject.id, marker_model.labels, manifest.n_frames)
+    half = manifest.n_frames // 2
+    body = scale(load_model(), subject.height_m, subject.mass_kg)
+    cal, refs = calibrate_session(body, marker_model, [observed[:half]], manifest.rate_hz, 20)
+    member = SessionMember("first_half", subject.height_m, subject.mass_kg, subject.marker_set)
+    session = read_calibration(document_text(calibration_document(
+        subject.id, "s", member, cal, ("first_half",), refs, 1)))
     errors = {}
-    for calibrate in (False, True):
-        produced, _, fits = reconstruct_motion(manifest, markers, IKOptions(), calibrate)
+    for label, calibrations in (("scaled", None), ("calibrated", {subject.id: session})):
+        produced, _, fits = reconstruct_motion(manifest, markers, IKOptions(), calibrations)
         (fit,) = fits
         assert fit.fit.fitted.sum() >= 0.95 * fittable > 500
-        held_out = np.ones(len(fit.fit.fitted), bool)
-        if calibrate:
-            held_out[list(fit.calibration.frames)] = False  # errors out of sample
-        errors[calibrate] = float(np.nanmean(fit.fit.mean_error_m[held_out]))
+        errors[label] = float(np.nanmean(fit.fit.mean_error_m[half:]))  # never calibrated on
         assert produced["joint_angles"].num_rows > 0
-    # rough cluster placements: 54 mm before calibration; 18 mm after, on frames it did not see
-    assert errors[False] < 0.07
-    assert errors[True] < 0.5 * errors[False]
+    print(f"OpenSim walking, second half: {errors['scaled'] * 1e3:.1f} mm (height-scaled) -> "
+          f"{errors['calibrated'] * 1e3:.1f} mm on the first half's calibration")
+    # rough cluster placements: 54 mm before calibration
+    assert errors["scaled"] < 0.07
+    assert errors["calibrated"] < 0.5 * errors["scaled"]
 
 
 def test_marker_set_problems_fail_only_the_motions_naming_it(tmp_path: Path) -> None:

@@ -90,8 +90,8 @@ def test_errors_name_the_file_and_no_local_path(lab) -> None:
     raw, results, _ = lab
     errors = _table(results, "motions").set_index("motion_id").error.dropna().to_dict()
     assert errors["walk_00001"].startswith("raw/motions/walk_00001/walk_00001.c3d: truncated")
-    assert errors["walk_00002"].startswith("subject s03 (kit markers): no frame sees enough "
-                                           "markers for calibration")
+    assert errors["walk_00002"].startswith("subject s03: no frame fitted (0 of 50; at most 0 of "
+                                           "its 53 markers seen in a frame")
     for text in _table(results, "motion_stages").error.dropna():
         assert str(raw) not in text and str(results) not in text and "/tmp" not in text
 
@@ -134,7 +134,7 @@ def test_internal_capture_data_stay_internal(lab) -> None:
 def test_failed_stages_are_shown_on_the_site(lab) -> None:
     _, results, _ = lab
     page = (results / "site" / "motion" / "walk_00002.html").read_text()
-    assert "Stage reconstruct failed: subject s03 (kit markers): no frame sees enough" in page
+    assert "Stage reconstruct failed: subject s03: no frame fitted" in page
     assert '<tr class="skipped"><td>analysis</td><td>skipped</td>' in page
 
 

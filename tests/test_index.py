@@ -25,6 +25,14 @@ from motiondb.errors import InputError
 from motiondb.taxonomy import DEFAULT_TREE_PATH, load_tree
 
 NAN = math.nan
+
+
+def _fit(motion_id: str, subject_id: str, error: float) -> dict:
+    """A fit_summary row of a fit on the height-scaled model (all its frames held out)."""
+    return {"motion_id": motion_id, "subject_id": subject_id, "mean_error_m": error,
+            "calibration": "none", "held_out_mean_error_m": error}
+
+
 DATA = {
     "institutions": [{"institution_id": "lab-a", "name": "Lab A", "country": "DE"}],
     "projects": [{"project_id": "p1", "name": "Walking Study", "institution_id": "lab-a"}],
@@ -100,11 +108,11 @@ DATA = {
         )
     ],
     "fit_summary": [
-        {"motion_id": "m_walk", "subject_id": "f1", "mean_error_m": 0.001},
-        {"motion_id": "m_run", "subject_id": "m1", "mean_error_m": 0.02},
-        {"motion_id": "m_pour", "subject_id": "u1", "mean_error_m": NAN},
-        {"motion_id": "m_pair", "subject_id": "f1", "mean_error_m": 0.002},
-        {"motion_id": "m_pair", "subject_id": "m1", "mean_error_m": 0.05},
+        _fit("m_walk", "f1", 0.001),
+        _fit("m_run", "m1", 0.02),
+        _fit("m_pour", "u1", NAN),
+        _fit("m_pair", "f1", 0.002),
+        _fit("m_pair", "m1", 0.05),
     ],
     "markers": [
         {

@@ -29,6 +29,7 @@ import pyarrow.parquet as pq
 from motiondb.body import markersets
 from motiondb.body.model import load_model, scale
 from motiondb.db import tables
+from motiondb.errors import MotionDBError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.osim import to_osim
 from motiondb.formats.urdf import to_urdf
@@ -155,8 +156,12 @@ class CalibrateJob:
                                   subject_id, marker_model.labels, m.n_frames)
                     for m in manifests]
         body = scale(load_model(), first.height_m, first.mass_kg)
-        cal, refs = calibrate_session(body, marker_model, observed, manifests[0].rate_hz,
-                                      self.options.frames, self.ik)
+        try:
+            cal, refs = calibrate_session(body, marker_model, observed, manifests[0].rate_hz,
+                                          self.options.frames, self.ik)
+        except MotionDBError as exc:
+            raise MotionDBError(f"subject {subject_id} ({entry.marker_set} markers), session "
+                                f"{session}, calibrated on {', '.join(sources)}: {exc}") from exc
         doc = calibration_document(subject_id, session, first, cal, sources, refs,
                                    len(members))
         texts = {".json": document_text(doc), ".urdf": to_urdf(cal.body, cal.markers),

@@ -68,6 +68,9 @@ PER_MOTION_TABLES: dict[str, str] = {
     "angular_momentum": "analysis",
     "contacts": "analysis",
     "support_poses": "analysis",
+    "joint_torques": "analysis",
+    "root_residuals": "analysis",
+    "dynamics_residuals": "analysis",
     "videos": "video",
 }
 """Every per-motion table and the stage that writes it (schemas: motiondb.db.tables)."""

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from motiondb.analysis.dynamics import DynamicsOptions
 from motiondb.media.anonymise import Settings
 from motiondb.media.publish import WebSettings
 from motiondb.recon.ik import IKOptions
@@ -60,6 +61,7 @@ class Options:
 
     model: ModelExport
     reconstruction: Reconstruction
+    dynamics: DynamicsOptions
     video: Video
     stage_timeout_s: float
     batches: int
@@ -75,6 +77,7 @@ def from_config(config: Mapping[str, Any]) -> Options:
             IKOptions(solver=ik["solver"], joint_set=ik["joint_set"],
                       weights=dict(ik["marker_weights"])),
             calibrate=ik["calibrate"], object_max_gap_s=ik["object_max_gap_s"]),
+        dynamics=DynamicsOptions(window_s=config["analysis"]["dynamics_window_s"]),
         video=Video(
             Settings(detect_short_sides_px=tuple(video["detect_short_sides_px"]),
                      detect_every=video["detect_every"], follow_frames=video["follow_frames"]),

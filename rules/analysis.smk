@@ -1,8 +1,10 @@
-# Per batch of motions: centre of mass, whole-body angular momentum, support contacts and poses.
+# Per batch of motions: centre of mass, whole-body angular momentum, support contacts and poses,
+# inverse dynamics (joint torques, root residuals).
 
 
 rule analysis:
     input:
+        ingest=stage_record("ingest"),
         reconstruct=stage_record("reconstruct"),
         sample=sample_folder,
         model=MODEL,
@@ -10,6 +12,7 @@ rule analysis:
         LAYOUT.batch_record("analysis", "{batch}"),
     params:
         motions=batch_motions,
+        options=OPTIONS.dynamics,
         timeout_s=OPTIONS.stage_timeout_s,
     log:
         LAYOUT.log("analysis", "{batch}.log"),

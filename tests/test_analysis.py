@@ -237,7 +237,8 @@ def test_double_support_query_on_written_tables(walk, tmp_path: Path) -> None:
     assert rows == ([("walk_slow",)] if len(long) else [])
     contacts = walk[0].subjects[0].synthesis.contacts
     both = contacts["l"] & contacts["r"]
-    assert len(long) == sum(stop - start > 0.3 * RATE for start, stop in mechanics._runs(both))
+    assert len(long) == sum(stop - start > 0.3 * RATE
+                            for start, stop in mechanics.finite_runs(both))
 
 
 def test_com_inside_support_polygon_in_quiet_standing() -> None:

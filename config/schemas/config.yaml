@@ -29,6 +29,11 @@ properties:
         type: object
         additionalProperties: {type: number, exclusiveMinimum: 0}
         description: "per-marker weights of the IK objective (default 1)"
+  analysis:
+    type: object
+    additionalProperties: false
+    properties:
+      dynamics_window_s: {type: number, exclusiveMinimum: 0, description: "Savitzky-Golay window of the inverse dynamics' q̇, q̈ and external forces, s"}
   video:
     type: object
     additionalProperties: false

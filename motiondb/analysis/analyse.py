@@ -1,6 +1,7 @@
 """The analysis tables of one reconstructed motion: joint_positions, com, angular_momentum,
-contacts and support_poses (schemas in :mod:`motiondb.db.tables`, computations in
-:mod:`motiondb.analysis.mechanics`).
+contacts, support_poses, and the inverse dynamics' joint_torques, root_residuals and
+dynamics_residuals (schemas in :mod:`motiondb.db.tables`, computations in
+:mod:`motiondb.analysis.mechanics` and :mod:`motiondb.analysis.dynamics`).
 
 Each subject is analysed on the model its reconstruction used (scaled to height and mass, and
 calibrated when the reconstruction was); environment objects of the motion become support
@@ -18,6 +19,7 @@ import pinocchio as pin
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from motiondb.analysis import dynamics as inverse
 from motiondb.analysis import mechanics
 from motiondb.body.kinematics import Kinematics, build, segment_origins
 from motiondb.body.model import ROOT_JOINTS, ROOT_RPY, BodyModel
@@ -42,6 +44,12 @@ class SubjectAnalysis:
     contacts: mechanics.Contacts
     margin_m: np.ndarray
     phases: list[mechanics.Phase]
+    torque_joints: tuple[str, ...]  # the coordinates of the columns of torques_nm
+    torques_nm: np.ndarray  # (n, len(torque_joints)) joint torques
+    residual: np.ndarray  # (n, 6) root residual wrench about the pelvis origin
+    measured: np.ndarray  # (n,) frames whose external forces are all measured
+    summary: inverse.Summary
+    mass_kg: float
 
 
 def configurations(
@@ -97,19 +105,40 @@ def analyse_subject(
     rate_hz: float,
     boxes: Sequence[mechanics.Box],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+    sensors: pa.Table | None = None,
+    dynamics_options: inverse.DynamicsOptions = inverse.DEFAULT_OPTIONS,
 ) -> SubjectAnalysis:
-    """Joint centres, CoM, angular momentum, contacts, support margin and phases of one
-    subject."""
+    """Joint centres, CoM, angular momentum, contacts, support margin, phases and inverse
+    dynamics (with the force plates and sensors of ``sensors``, a ``sensor_frames`` table) of
+    one subject."""
     v = mechanics.joint_velocities(q, rate_hz, options.smoothing_s)
     data = kin.new_data()  # scratch data, made once (tens of ms for the MMM model)
     joints = joint_centres(kin.body)
     positions = segment_origins(kin, q, [segment for segment, _ in joints], data)
     dyn = mechanics.dynamics(kin, q, v, data)
-    contacts = mechanics.detect_contacts(mechanics.contact_points(kin, q, data), boxes, rate_hz,
-                                         options)
+    points = mechanics.contact_points(kin, q, data)
+    contacts = mechanics.detect_contacts(points, boxes, rate_hz, options)
     margin = mechanics.support_margin(dyn.com_m, contacts.support_points)
-    phases = mechanics.support_phases(contacts, np.isfinite(q).all(axis=1))
-    return SubjectAnalysis(subject_id, times, joints, positions, dyn, contacts, margin, phases)
+    fitted = np.isfinite(q).all(axis=1)
+    phases = mechanics.support_phases(contacts, fitted)
+    sensors = sensors if sensors is not None else tables.empty("sensor_frames")
+    window = dynamics_options.window_s
+    in_contact = dict(zip(contacts.names, contacts.in_contact, strict=True))
+    plates = {name: inverse.smoothed(w, rate_hz, window)
+              for name, w in inverse.plate_wrenches(sensors, len(q)).items()}
+    external = [*inverse.assign_plates(plates, {f: points[f] for f in inverse.FEET}, in_contact),
+                *(inverse.External(e.name, inverse.smoothed(e.wrench, rate_hz, window), e.segment)
+                  for e in inverse.sensor_wrenches(sensors, kin, q, data=data))]
+    qd, qdd = inverse.derivatives(q, rate_hz, dynamics_options)
+    tau = inverse.joint_torques(kin, q, qd, qdd, external, data)
+    residual = inverse.root_residuals(kin, q, tau)
+    measured = inverse.measured_frames(external, in_contact, np.isfinite(residual).all(axis=1))
+    summary = inverse.summarise(residual, external, measured, kin.body.mass)
+    torque_joints = kin.body.joint_set("markers")
+    index = [kin.coordinate_names.index(j) for j in torque_joints]
+    return SubjectAnalysis(subject_id, times, joints, positions, dyn, contacts, margin, phases,
+                           torque_joints, tau[:, index], residual, measured, summary,
+                           kin.body.mass)
 
 
 def joint_centres(body: BodyModel) -> tuple[tuple[str, str], ...]:
@@ -208,8 +237,26 @@ def subject_tables(motion_id: str, result: SubjectAnalysis, rate_hz: float) -> d
             "previous_support": [x.previous for x in p],
         },
     )
+    k = len(result.torque_joints)
+    torques = tables.to_arrow("joint_torques", {
+        **per_item(k), "joint": list(result.torque_joints) * n,
+        "torque_nm": result.torques_nm.reshape(-1)})
+    wrench = result.residual
+    residuals = tables.to_arrow("root_residuals", {
+        **base, **{f"f{a}_n": wrench[:, i] for i, a in enumerate("xyz")},
+        **{f"m{a}_nm": wrench[:, 3 + i] for i, a in enumerate("xyz")},
+        "is_measured": result.measured})
+    s = result.summary
+    summary = tables.to_arrow("dynamics_residuals", {
+        "motion_id": [motion_id], "subject_id": [result.subject_id],
+        "frames_used": np.array([s.frames], dtype=np.int32), "mass_kg": [result.mass_kg],
+        "residual_force_rms_n": [s.force_rms_n],
+        "residual_force_rms_pct_weight": [s.force_rms_pct_weight],
+        "residual_force_rms_pct_peak": [s.force_rms_pct_peak],
+        "residual_moment_rms_nm": [s.moment_rms_nm], "peak_force_n": [s.peak_force_n]})
     return {"joint_positions": positions, "com": com, "angular_momentum": momentum,
-            "contacts": contacts, "support_poses": poses}
+            "contacts": contacts, "support_poses": poses, "joint_torques": torques,
+            "root_residuals": residuals, "dynamics_residuals": summary}
 
 
 def analyse_motion(
@@ -220,10 +267,12 @@ def analyse_motion(
     models: Mapping[str, BodyModel],
     meshes: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+    dynamics_options: inverse.DynamicsOptions = inverse.DEFAULT_OPTIONS,
 ) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
     """All analysis tables of one motion of ``n_frames`` frames at ``rate_hz`` from its
-    reconstruction tables (``root_poses``, ``joint_angles``, ``object_poses``), its subjects'
-    models and the bounds of its environment meshes' parts (object id → [(low, high), ...])."""
+    reconstruction tables (``root_poses``, ``joint_angles``, ``object_poses``) and its
+    ``sensor_frames`` (force plates and sensors; optional), its subjects' models and the
+    bounds of its environment meshes' parts (object id → [(low, high), ...])."""
     empty = {name: tables.empty(name) for name in ANALYSIS_TABLES}
     if reconstruction["root_poses"].num_rows == 0:
         return empty, []
@@ -234,7 +283,8 @@ def analyse_motion(
         kin = build(models[subject_id])
         times, q = configurations(reconstruction["root_poses"], reconstruction["joint_angles"],
                                   subject_id, kin)
-        result = analyse_subject(subject_id, kin, times, q, rate_hz, boxes, options)
+        result = analyse_subject(subject_id, kin, times, q, rate_hz, boxes, options,
+                                 reconstruction.get("sensor_frames"), dynamics_options)
         results.append(result)
         for name, table in subject_tables(motion_id, result, rate_hz).items():
             parts[name].append(table)
@@ -246,6 +296,7 @@ def analyse(
     manifest: Manifest,
     reconstruction: Mapping[str, pa.Table],
     options: mechanics.ContactOptions = mechanics.DEFAULT_OPTIONS,
+    dynamics_options: inverse.DynamicsOptions = inverse.DEFAULT_OPTIONS,
 ) -> tuple[dict[str, pa.Table], list[SubjectAnalysis]]:
     """:func:`analyse_motion` of an ingested motion: subject sizes and environment mesh bounds
     from its manifest, each subject on the model it was reconstructed on (scaled to its height
@@ -256,7 +307,7 @@ def analyse(
                                   s.id) for s in manifest.subjects}
     meshes = {o.id: o.mesh_parts_m for o in manifest.objects if o.mesh_parts_m}
     return analyse_motion(manifest.motion_id, float(manifest.rate_hz), int(manifest.n_frames),
-                          reconstruction, models, meshes, options)
+                          reconstruction, models, meshes, options, dynamics_options)
 
 
 def mmm_configurations(motion: MMMMotion, kin: Kinematics) -> np.ndarray:

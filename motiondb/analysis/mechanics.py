@@ -139,8 +139,8 @@ def _window(rate_hz: float, smoothing_s: float, length: int) -> int:
     return min(frames, length if length % 2 else length - 1)
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, stop) of the runs of True in a boolean vector."""
+def finite_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, stop) of the runs of True in a boolean vector (e.g. of fitted frames)."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
     return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
 
@@ -153,7 +153,7 @@ def smoothed_derivative(
     one frame."""
     flat = values.reshape(len(values), -1)
     out = np.full(flat.shape, np.nan)
-    for first, stop in _runs(np.isfinite(flat).all(axis=1)):
+    for first, stop in finite_runs(np.isfinite(flat).all(axis=1)):
         if stop - first < 2:
             continue
         chunk = flat[first:stop]
@@ -167,13 +167,17 @@ def smoothed_derivative(
     return out.reshape(values.shape)
 
 
+def unwrap_root(q: np.ndarray) -> np.ndarray:
+    """Configurations (n, nq) with the root angles unwrapped along each run of fitted frames."""
+    unwrapped = q.copy()
+    for first, stop in finite_runs(np.isfinite(q).all(axis=1)):
+        unwrapped[first:stop, _ROOT_ANGLES] = np.unwrap(q[first:stop, _ROOT_ANGLES], axis=0)
+    return unwrapped
+
+
 def joint_velocities(q: np.ndarray, rate_hz: float, smoothing_s: float = 0.07) -> np.ndarray:
     """q̇ (n, nq) by smoothed finite differences; the root angles are unwrapped first."""
-    unwrapped = q.copy()
-    finite = np.isfinite(q).all(axis=1)
-    for first, stop in _runs(finite):
-        unwrapped[first:stop, _ROOT_ANGLES] = np.unwrap(q[first:stop, _ROOT_ANGLES], axis=0)
-    return smoothed_derivative(unwrapped, rate_hz, smoothing_s)
+    return smoothed_derivative(unwrap_root(q), rate_hz, smoothing_s)
 
 
 # --- centre of mass and angular momentum ---------------------------------------------------
@@ -259,7 +263,7 @@ def _clean(flags: np.ndarray, min_frames: int) -> np.ndarray:
     if min_frames < 2:
         return flags
     for value in (True, False):  # drop short blips first, then fill short gaps
-        for first, stop in _runs(flags == value):
+        for first, stop in finite_runs(flags == value):
             if stop - first < min_frames and first > 0 and stop < len(flags):
                 flags[first:stop] = not value
     return flags

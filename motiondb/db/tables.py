@@ -477,6 +477,61 @@ TABLES = {
             ),
         ),
         Table(
+            "joint_torques",
+            "Inverse dynamics per frame and joint (motiondb.analysis.dynamics): RNEA of the "
+            "reconstructed motion on the subject's model (q̇, q̈ by a Savitzky–Golay filter, "
+            "analysis.dynamics_window_s) with the measured force plates on the feet and force "
+            "sensors on their segments. Frames whose contacts are not all measured (see "
+            "root_residuals.is_measured) miss the unmeasured forces.",
+            ("motion_id", "subject_id", "frame", "joint"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                _c("joint", _S, "joint coordinate (LKx, RAx, ...), those the markers fit", False),
+                _c("torque_nm", _F, "net joint torque about the joint's axis acting on the child "
+                   "segment, N·m; NaN where not fitted"),
+            ),
+        ),
+        Table(
+            "root_residuals",
+            "Residual wrench at the root per frame: the force and moment about the pelvis origin "
+            "(lab axes) that the measured external forces leave unexplained (RNEA's root "
+            "generalised forces).",
+            ("motion_id", "subject_id", "frame"),
+            (
+                MOTION,
+                SUBJECT,
+                FRAME,
+                TIME,
+                *(_c(f"f{a}_n", _F, f"residual force {a}, N") for a in "xyz"),
+                *(_c(f"m{a}_nm", _F, f"residual moment {a} about the pelvis origin, N·m")
+                  for a in "xyz"),
+                _c("is_measured", _B, "every supporting body in contact is a foot on a loaded "
+                   "force plate (the frames the summaries use)", False),
+            ),
+        ),
+        Table(
+            "dynamics_residuals",
+            "Per motion and subject, the root residuals as AddBiomechanics reports them, over "
+            "the frames whose external forces are all measured.",
+            ("motion_id", "subject_id"),
+            (
+                MOTION,
+                SUBJECT,
+                _c("frames_used", _I, "frames with every contact measured", False),
+                _c("mass_kg", _F, "the model's body mass, kg"),
+                _c("residual_force_rms_n", _F, "RMS of the residual force magnitude, N"),
+                _c("residual_force_rms_pct_weight", _F, "the same, % of body weight (m·g)"),
+                _c("residual_force_rms_pct_peak", _F,
+                   "the same, % of the peak measured external force over those frames"),
+                _c("residual_moment_rms_nm", _F,
+                   "RMS of the residual moment magnitude about the pelvis origin, N·m"),
+                _c("peak_force_n", _F, "peak magnitude of the summed measured forces, N"),
+            ),
+        ),
+        Table(
             "angular_momentum",
             "Whole-body angular momentum about the CoM per frame, "
             "L = Σ mᵢ (rᵢ − r_CoM) × (ṙᵢ − ṙ_CoM) + Iᵢ ωᵢ, in lab-frame axes.",

@@ -1,5 +1,5 @@
 """Analysis of a batch of motions: centre of mass, whole-body angular momentum, support
-contacts and poses (:func:`motiondb.analysis.analyse.analyse`)."""
+contacts and poses, inverse dynamics (:func:`motiondb.analysis.analyse.analyse`)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import pyarrow.parquet as pq
 
 from motiondb.analysis.analyse import ANALYSIS_TABLES, analyse
+from motiondb.analysis.dynamics import DynamicsOptions
 from motiondb.db import tables
 from motiondb.jobs.batches import BatchOutcome, MotionRun, fingerprint, public_roots, run_batch
 from motiondb.layout import Layout
@@ -17,26 +18,32 @@ from motiondb.manifest import read_manifest
 from motiondb.stage import StageStatus, guarded, read_status, write_status
 
 STAGE = "analysis"
-READS = ("root_poses", "joint_angles", "object_poses", "subject_calibration")
-"""The per-motion tables of reconstruction that the analysis reads (besides the manifest)."""
+READS = ("root_poses", "joint_angles", "object_poses", "subject_calibration", "sensor_frames")
+"""The per-motion tables of reconstruction and ingestion (sensor_frames: force plates and
+sensors) that the analysis reads (besides the manifest)."""
 
 
 @dataclass(frozen=True)
 class AnalysisJob:
     """What every motion of an analysis batch shares: the results, the digest of the model
-    (``shared``), reconstruction's runs."""
+    (``shared``), ingestion's and reconstruction's runs, the inverse dynamics' options."""
 
     layout: Layout
     shared: str
+    ingested: Mapping[str, MotionRun]
     reconstructed: Mapping[str, MotionRun]
+    options: DynamicsOptions
     timeout_s: float | None
     log: logging.Logger
 
     def fingerprint(self, motion_id: str) -> str:
-        """The manifest's capture digest and the checksums of what reconstruction wrote."""
+        """The manifest's capture digest, the checksums of the sensor frames ingestion wrote
+        and of what reconstruction wrote, and the options."""
         manifest = read_manifest(self.layout.manifest(motion_id))
+        sensors = self.layout.motion_table(motion_id, "sensor_frames").name
         return fingerprint(STAGE, self.shared, manifest.capture_digest(),
-                           self.reconstructed[motion_id].outputs)
+                           self.ingested[motion_id].outputs.get(sensors),
+                           self.reconstructed[motion_id].outputs, self.options)
 
     def run(self, motion_id: str) -> str:
         """Analyse one motion; write its tables and status; its status."""
@@ -47,7 +54,7 @@ class AnalysisJob:
 
         def work():
             return analyse(manifest, {name: pq.read_table(layout.motion_table(motion_id, name))
-                                      for name in READS})
+                                      for name in READS}, dynamics_options=self.options)
 
         if reconstructed.status != "ok":
             done, status = None, StageStatus(motion_id, STAGE, "skipped",

@@ -7,7 +7,9 @@ push recovery with a hand-held force sensor and a chest IMU, manipulation of tra
 two subjects in one capture and a recording with marker gaps and noise. Each motion is made by
 moving the scaled MMM model (:mod:`motiondb.sample.synthetic`), writing its virtual markers to C3D
 and rendering a synchronised video. The true joint angles, foot contacts and object poses are kept
-beside the raw data in ``ground_truth/`` for tests and benchmarks (not part of the dataset).
+beside the raw data in ``ground_truth/`` for tests and benchmarks (not part of the dataset); the
+walk over force plates is balanced so that its plates measure what it needs
+(:mod:`motiondb.sample.dynamics`), and its true joint torques and root residuals are kept too.
 
 :func:`write_scale_sample` writes N short walking motions for scale tests.
 """
@@ -15,7 +17,7 @@ beside the raw data in ``ground_truth/`` for tests and benchmarks (not part of t
 from __future__ import annotations
 
 from collections.abc import Callable, Collection, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -25,11 +27,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
-from motiondb.body.kinematics import Kinematics, build, center_of_mass, segment_poses
+from motiondb.analysis.dynamics import root_residuals
+from motiondb.body.kinematics import Kinematics, build, segment_poses
 from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.files import write_atomic
 from motiondb.formats.c3d_writer import AnalogChannel, ForcePlate, write_c3d
 from motiondb.media.video import PointGroup, render_stick_figure
+from motiondb.sample import dynamics as sd
 from motiondb.sample import synthetic as sy
 
 RATE_HZ = 100.0
@@ -38,6 +42,8 @@ VIDEO_FPS = 25.0
 GRAVITY = 9.80665
 MARKER_NOISE_M = 0.0005
 SEED = 20161013
+PLATE_HALF_SIZE_M = (0.30, 0.45)
+"""Half width (x) and length (y) of the sample's force plates (0.6 × 0.9 m, a common size)."""
 
 SUBJECTS = {
     "s01": {
@@ -210,6 +216,8 @@ class SubjectTake:
     kin: Kinematics
     synthesis: sy.Synthesis
     prefix: str
+    motion: sd.Motion | None = None
+    """The exact q, q̇, q̈ of a balanced take (:func:`_gait`), whose ground reactions are known."""
 
 
 @dataclass
@@ -265,8 +273,11 @@ def _gait(
     running: bool = False,
     ground: sy.Ground = sy.flat,
     step_width: float = 0.16,
+    balanced: bool = False,
     **path_options: object,
 ) -> SubjectTake:
+    """A walk or run; ``balanced``: smoothed and balanced so that ground reactions can explain
+    it (:func:`motiondb.sample.dynamics.balanced`), with its exact q̇ and q̈."""
     kin = subject_kinematics(subject)
     path = _path(times, speed, step_frequency=step_frequency, **path_options)
     feet = sy.gait_footsteps(
@@ -280,10 +291,30 @@ def _gait(
     curves = sy.gait_joint_curves(
         times, step_frequency, running=running, amplitude=min(1.5, 0.5 + speed / 1.5)
     )
-    syn = sy.synthesise(
-        kin, path, feet, curves, rate_hz=RATE_HZ, crouch_m=0.06 if running else 0.01
-    )
-    return SubjectTake(subject, kin, syn, prefix)
+    crouch = 0.06 if running else 0.01
+    if not balanced:
+        return SubjectTake(subject, kin, sy.synthesise(kin, path, feet, curves, rate_hz=RATE_HZ,
+                                                       crouch_m=crouch), prefix)
+
+    def make(xy: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        syn = sy.synthesise(kin, replace(path, xy=xy), feet, curves, rate_hz=RATE_HZ,
+                            crouch_m=crouch)
+        return syn.q, syn.contacts
+
+    def planned(q: np.ndarray, side: str) -> np.ndarray:
+        return _foot_cop(kin, q, np.ones(len(q), dtype=bool), side)
+
+    motion, planned_contacts = sd.balanced(kin, make, path.xy, planned, RATE_HZ)
+    contacts = {s: c & _still(kin, motion.q, s) for s, c in planned_contacts.items()}
+    return SubjectTake(subject, kin, sy.Synthesis(times, motion.q, contacts), prefix, motion)
+
+
+def _still(kin: Kinematics, q: np.ndarray, side: str, speed_mps: float = 0.1) -> np.ndarray:
+    """Frames (n,) whose foot moves slower than ``speed_mps`` to and from its neighbours (a
+    smoothed motion's feet still move as they touch down and lift off)."""
+    feet = np.array([p.translation for p in sy.segment_trajectory(kin, q, f"{side}_hindfoot")])
+    step = np.linalg.norm(np.diff(feet, axis=0), axis=1) * RATE_HZ < speed_mps
+    return np.concatenate([[step[0]], step]) & np.concatenate([step, [step[-1]]])
 
 
 def _events(take: SubjectTake) -> list[tuple[str, str, float]]:
@@ -298,22 +329,6 @@ def _events(take: SubjectTake) -> list[tuple[str, str, float]]:
     return sorted(events, key=lambda e: (e[2], e[1], e[0]))
 
 
-def _centre_of_mass(take: SubjectTake) -> np.ndarray:
-    data = take.kin.new_data()
-    return np.stack([center_of_mass(take.kin, q, data) for q in take.synthesis.q])
-
-
-def _low_pass(values: np.ndarray, sigma_frames: float) -> np.ndarray:
-    """Gaussian smoothing along time (edges padded with the end values)."""
-    radius = int(4 * sigma_frames)
-    kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma_frames) ** 2)
-    kernel /= kernel.sum()
-    padded = np.pad(values, ((radius, radius), (0, 0)), mode="edge")
-    return np.stack(
-        [np.convolve(padded[:, i], kernel, mode="valid") for i in range(values.shape[1])], axis=1
-    )
-
-
 def _upsample(values: np.ndarray, times: np.ndarray, analog_times: np.ndarray) -> np.ndarray:
     if values.ndim == 1:
         return np.interp(analog_times, times, values)
@@ -324,17 +339,10 @@ def _second_derivative(values: np.ndarray, rate: float) -> np.ndarray:
     return np.gradient(np.gradient(values, axis=0), axis=0) * rate**2
 
 
-def ground_reaction(take: SubjectTake) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Total ground reaction force m (a_CoM + g) (n, 3) and each foot's share (n,).
-
-    A foot alone in contact carries everything; in double support the load passes linearly
-    from the trailing to the leading foot.
-    """
-    gravity = np.array([0.0, 0.0, GRAVITY])
-    com = _low_pass(_centre_of_mass(take), sigma_frames=4.0)  # plates are read through ~10 Hz
-    force = take.kin.body.mass * (_second_derivative(com, RATE_HZ) + gravity)
-    force[:, 2] = np.maximum(force[:, 2], 0.0)  # the ground only pushes
-    contact = take.synthesis.contacts
+def _shares(contact: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Each foot's share (n,) of the ground reaction: a foot alone in contact carries
+    everything; in double support the load passes linearly from the trailing to the leading
+    foot; nothing in flight."""
     share = {s: c.astype(float) for s, c in contact.items()}
     both = contact["l"] & contact["r"]
     for first, last in _runs(both):
@@ -342,9 +350,7 @@ def ground_reaction(take: SubjectTake) -> tuple[np.ndarray, dict[str, np.ndarray
         ramp = np.linspace(0.0, 1.0, last - first + 3)[1:-1]
         share[leading][first : last + 1] = ramp
         share["r" if leading == "l" else "l"][first : last + 1] = 1.0 - ramp
-    flight = ~(contact["l"] | contact["r"])
-    force[flight] = 0.0
-    return force, share
+    return share
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -353,51 +359,57 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1, strict=True))
 
 
-def _foot_cop(take: SubjectTake, side: str) -> np.ndarray:
-    """Centre of pressure under a foot: rolls from heel to forefoot during each stance."""
-    body = take.kin.body
-    poses = sy.segment_trajectory(take.kin, take.synthesis.q, f"{side}_hindfoot")
-    contact = take.synthesis.contacts[side]
+def _foot_cop(kin: Kinematics, q: np.ndarray, contact: np.ndarray, side: str) -> np.ndarray:
+    """Planned centre of pressure under a foot, on the floor: rolls from heel to forefoot
+    during each stance."""
+    poses = sy.segment_trajectory(kin, q, f"{side}_hindfoot")
     progress = np.zeros(contact.size)
     for first, last in _runs(contact):
         progress[first : last + 1] = np.linspace(0.0, 1.0, last - first + 1)
-    h = body.height
+    h = kin.body.height
     cop = np.array(
         [
             p.act(np.array([0.0, (-0.02 + 0.10 * u) * h, -0.039 * h]))
             for p, u in zip(poses, progress, strict=True)
         ]
     )
+    cop[:, 2] = 0.0
     return cop
 
 
+def foot_loads(take: SubjectTake) -> dict[str, sd.FootLoad]:
+    """Each foot's ground reaction, physically consistent with the take's smoothed motion
+    (:func:`motiondb.sample.dynamics.split` of the wrench RNEA says it needs)."""
+    if take.motion is None:
+        raise ValueError(f"subject {take.subject}: a take without its exact motion has no loads")
+    contact = take.synthesis.contacts
+    cops = {s: _foot_cop(take.kin, take.synthesis.q, contact[s], s) for s in contact}
+    return sd.split(sd.needed_wrench(take.kin, take.motion), contact, _shares(contact), cops)
+
+
 def force_plates_under(take: SubjectTake, stances: Sequence[tuple[str, int]]) -> list[ForcePlate]:
-    """Force plates (0.5 × 0.6 m) centred under given stances (side, stance index)."""
-    force, share = ground_reaction(take)
+    """Force plates (0.6 × 0.9 m) under given stances (side, stance index), each measuring its
+    foot's load (:func:`foot_loads`) during that stance."""
+    loads = foot_loads(take)
     times = take.synthesis.times
     analog_times = np.arange(round(times.size * ANALOG_RATE_HZ / RATE_HZ)) / ANALOG_RATE_HZ
     plates = []
     for side, index in stances:
-        plan_contacts = take.synthesis.contacts[side]
-        runs = _runs(plan_contacts)
-        first, last = runs[index]
-        cop = _foot_cop(take, side)
-        cop[:, 2] = 0.0  # on the plate surface
-        centre = cop[(first + last) // 2].copy()
-        centre[2] = 0.0
-        half = np.array([0.25, 0.30, 0.0])
+        first, last = _runs(take.synthesis.contacts[side])[index]
+        load = loads[side]
+        on_plate = np.zeros(times.size)
+        on_plate[first : last + 1] = 1.0
+        centre = load.cop_m[first : last + 1].mean(axis=0)
+        half = np.array([PLATE_HALF_SIZE_M[0], PLATE_HALF_SIZE_M[1], 0.0])
         # Corner order of Vicon / AMTI set-ups: plate z points down into the floor.
         corners = centre + np.array([[-1, 1, 0], [1, 1, 0], [1, -1, 0], [-1, -1, 0]]) * half
-        on_plate = np.zeros(times.size)
-        on_plate[first : last + 1] = share[side][first : last + 1]
-        grf = force * on_plate[:, None]
         plates.append(
             ForcePlate(
                 corners=corners,
                 origin=np.array([0.0, 0.0, -0.04]),
-                force_n=_upsample(grf, times, analog_times),
-                cop_m=_upsample(cop, times, analog_times),
-                tz_nm=np.zeros(analog_times.size),
+                force_n=_upsample(load.force_n * on_plate[:, None], times, analog_times),
+                cop_m=_upsample(load.cop_m, times, analog_times),
+                tz_nm=_upsample(load.tz_nm * on_plate, times, analog_times),
             )
         )
     return plates
@@ -452,7 +464,7 @@ def _walk(motion_id: str, subject: str, speed: float, seconds: float, **options:
 
 
 def _walk_medium_with_plates() -> Take:
-    take = _walk("walk_medium_forceplates", "s02", 1.2, 5.0)
+    take = _walk("walk_medium_forceplates", "s02", 1.2, 5.0, balanced=True)
     take.force_plates = force_plates_under(take.subjects[0], [("r", 2), ("l", 2)])
     return take
 
@@ -923,6 +935,36 @@ def _contact_truth(take: Take) -> pa.Table:
     return pa.table(columns)
 
 
+def _dynamics_truth(take: Take) -> tuple[pa.Table, pa.Table]:
+    """Ground truth of the balanced subjects' dynamics: joint torques (long; the joints the
+    markers fit) and the root residual wrench (≈ 0: the feet's loads explain the motion)."""
+    torques: dict[str, list] = {"subject": [], "frame": [], "time_s": [], "joint": [],
+                                "torque_nm": []}
+    residuals: dict[str, list] = {"subject": [], "frame": [], "time_s": [],
+                                  **{f"{k}{a}_{u}": [] for k, u in (("f", "n"), ("m", "nm"))
+                                     for a in "xyz"}}
+    for subject in take.subjects:
+        if subject.motion is None:
+            continue
+        kin, times = subject.kin, subject.synthesis.times
+        tau = sd.true_torques(kin, subject.motion, foot_loads(subject))
+        joints = kin.body.joint_set("markers")
+        index = [kin.coordinate_names.index(j) for j in joints]
+        n = times.size
+        torques["subject"] += [subject.subject] * (n * len(joints))
+        torques["frame"] += np.repeat(np.arange(n), len(joints)).tolist()
+        torques["time_s"] += np.repeat(times, len(joints)).tolist()
+        torques["joint"] += list(joints) * n
+        torques["torque_nm"] += tau[:, index].reshape(-1).tolist()
+        wrench = root_residuals(kin, subject.motion.q, tau)
+        residuals["subject"] += [subject.subject] * n
+        residuals["frame"] += list(range(n))
+        residuals["time_s"] += times.tolist()
+        for i, key in enumerate(list(residuals)[3:]):
+            residuals[key] += wrench[:, i].tolist()
+    return pa.table(torques), pa.table(residuals)
+
+
 def _object_truth(take: Take) -> pa.Table:
     columns: dict[str, list] = {"object": [], "frame": [], "time_s": []}
     for key in ("x_m", "y_m", "z_m", *(f"r{i}{j}" for i in range(3) for j in range(3))):
@@ -987,6 +1029,10 @@ def _write_take(
     _write_parquet(truth / "contacts.parquet", _contact_truth(take))
     if take.objects:
         _write_parquet(truth / "object_poses.parquet", _object_truth(take))
+    if any(s.motion is not None for s in take.subjects):
+        torques, residuals = _dynamics_truth(take)
+        _write_parquet(truth / "joint_torques.parquet", torques)
+        _write_parquet(truth / "root_residuals.parquet", residuals)
 
 
 def _write_video(folder: Path, take: Take) -> dict:

@@ -24,10 +24,10 @@ ik:
   joint_set: markers
   marker_weights: {}
 # Analysis (rules/analysis.smk, motiondb/analysis/dynamics.py): the inverse dynamics take q̇, q̈
-# and the measured external forces through one quadratic Savitzky-Golay filter over
-# dynamics_window_s seconds (0.11 s: 11 frames at 100 Hz, -3 dB near 9 Hz; at least 5 frames).
+# and the measured external forces through one quartic Savitzky-Golay filter over
+# dynamics_window_s seconds (0.15 s: 15 frames at 100 Hz, -3 dB near 11 Hz; at least 7 frames).
 analysis:
-  dynamics_window_s: 0.11
+  dynamics_window_s: 0.15
 # Web videos (rules/video.smk, motiondb/media/publish.py, motiondb/media/anonymise.py): longest side of
 # the transcode (px), thumbnails in the strip; the CenterFace face detector runs on frames scaled
 # to each short side in detect_short_sides_px, on every detect_every-th frame, and faces are

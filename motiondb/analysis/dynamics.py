@@ -4,9 +4,9 @@ motion, the model's masses and inertias and the measured external forces.
 Pure functions, SI units, lab frame (MMM: +z up, floor z = 0). A *wrench* is a (..., 6) array
 ``[fx, fy, fz, mx, my, mz]`` in N and N·m: a force and its moment about the lab origin, lab axes.
 
-* :func:`derivatives` — q̇ and q̈ by quadratic Savitzky–Golay derivatives over ``window_s``
-  (default 0.11 s: 11 frames at 100 Hz; its −3 dB cut-off is about 9 Hz) on each run of fitted
-  frames, root angles unwrapped first; the external wrenches are smoothed by the same filter
+* :func:`derivatives` — q̇ and q̈ by quartic Savitzky–Golay derivatives over ``window_s``
+  (default 0.15 s: 15 frames at 100 Hz, −3 dB near 11 Hz; a quadratic fit would bias q̈ of
+  walking by 8–10 % at that window) on each run of fitted frames, root angles unwrapped first; the external wrenches are smoothed by the same filter
   (:func:`smoothed`), so that forces and accelerations see the same band.
 * :func:`plate_wrenches` — each force plate's wrench per frame from the ``sensor_frames`` table
   (force, moment about the plate's surface centre, centre of pressure, free moment): the
@@ -56,9 +56,10 @@ _SENSOR = ("fx_n", "fy_n", "fz_n")
 
 @dataclass(frozen=True)
 class DynamicsOptions:
-    """Filter of the inverse dynamics: Savitzky–Golay window (s) of q̇, q̈ and the forces."""
+    """Filter of the inverse dynamics: quartic Savitzky–Golay window (s) of q̇, q̈ and the
+    external forces."""
 
-    window_s: float = 0.11
+    window_s: float = 0.15
 
 
 DEFAULT_OPTIONS = DynamicsOptions()
@@ -86,22 +87,26 @@ class Summary:
     peak_force_n: float
 
 
+_ORDER = 4
+"""Polynomial order of the Savitzky–Golay fits."""
+
+
 def _window(rate_hz: float, window_s: float, length: int) -> int:
-    frames = max(5, round(window_s * rate_hz) | 1)
+    frames = max(_ORDER + 3, round(window_s * rate_hz) | 1)
     return min(frames, length if length % 2 else length - 1)
 
 
 def smoothed(values: np.ndarray, rate_hz: float, window_s: float, deriv: int = 0) -> np.ndarray:
-    """``values`` (n, ...) smoothed (``deriv`` 0) or differentiated (1, 2) by a quadratic
-    Savitzky–Golay filter over ``window_s`` (at least 5 frames), separately on each run of
-    finite rows; NaN elsewhere and on runs shorter than 5 frames."""
+    """``values`` (n, ...) smoothed (``deriv`` 0) or differentiated (1, 2) by a quartic
+    Savitzky–Golay filter over ``window_s`` (at least 7 frames), separately on each run of
+    finite rows; NaN elsewhere and on runs shorter than 7 frames."""
     flat = values.reshape(len(values), -1)
     out = np.full(flat.shape, np.nan)
     for first, stop in mechanics.finite_runs(np.isfinite(flat).all(axis=1)):
-        if stop - first < 5:
+        if stop - first < _ORDER + 3:
             continue
         out[first:stop] = savgol_filter(flat[first:stop], _window(rate_hz, window_s, stop - first),
-                                        2, deriv=deriv, delta=1.0 / rate_hz, axis=0, mode="interp")
+                                        _ORDER, deriv=deriv, delta=1.0 / rate_hz, axis=0, mode="interp")
     return out.reshape(values.shape)
 
 

@@ -479,7 +479,8 @@ TABLES = {
         Table(
             "joint_torques",
             "Inverse dynamics per frame and joint (motiondb.analysis.dynamics): RNEA of the "
-            "reconstructed motion on the subject's model (q̇, q̈ by a Savitzky–Golay filter, "
+            "reconstructed motion on the subject's model (q̇, q̈ by a quartic Savitzky–Golay "
+            "filter, "
             "analysis.dynamics_window_s) with the measured force plates on the feet and force "
             "sensors on their segments. Frames whose contacts are not all measured (see "
             "root_residuals.is_measured) miss the unmeasured forces.",

@@ -30,6 +30,9 @@ from motiondb.analysis.dynamics import External, centre_of_pressure, joint_torqu
 from motiondb.body.kinematics import Kinematics
 
 GRAVITY = 9.80665
+SHIFT_SIGMA_FRAMES = 6.0
+"""Gaussian smoothing of each pelvis shift (frames): the shift stays below ~3 Hz, so that the
+balanced motion's accelerations stay in the band an inverse-dynamics filter passes."""
 
 
 @dataclass(frozen=True)
@@ -65,8 +68,11 @@ def smooth(q: np.ndarray, rate_hz: float, sigma_frames: float) -> Motion:
     x = np.arange(-radius, radius + 1, dtype=float)
     g = np.exp(-0.5 * (x / sigma_frames) ** 2)
     g /= g.sum()
-    kernels = (g, -x / sigma_frames**2 * g * rate_hz,
-               (x**2 / sigma_frames**4 - 1.0 / sigma_frames**2) * g * rate_hz**2)
+    d1 = -x / sigma_frames**2 * g
+    d2 = (x**2 / sigma_frames**4 - 1.0 / sigma_frames**2) * g
+    d2 -= g * d2.sum()  # the truncated kernels made exact on lines and parabolas: a walk's
+    kernels = (g, d1 * (-rate_hz / (x * d1).sum()),  # metres of travel would leak into q̈
+               d2 * (2.0 * rate_hz**2 / (x**2 * d2).sum()))
     padded = np.pad(q, ((radius, radius), (0, 0)), mode="edge")
     q, v, a = (np.stack([np.convolve(padded[:, i], k, mode="valid") for i in range(q.shape[1])],
                         axis=1) for k in kernels)
@@ -122,7 +128,8 @@ def balanced(kin: Kinematics, make: Callable[[np.ndarray], tuple[np.ndarray, dic
         error[~np.isfinite(error)] = 0.0
         data = kin.new_data()
         height = float(np.mean([pin.centerOfMass(kin.model, data, row)[2] for row in motion.q]))
-        xy = xy + _balance_shift(error, single, height, rate_hz)
+        xy = xy + smooth(_balance_shift(error, single, height, rate_hz), rate_hz,
+                         SHIFT_SIGMA_FRAMES).q
     raise AssertionError("unreachable")
 
 

@@ -83,6 +83,28 @@ WHERE peak_plate_fz_n IS NOT NULL OR peak_push_n IS NOT NULL
 ORDER BY motion_id""",
     ),
     SqlExample(
+        "Knee torques and how well the forces explain the motion",
+        "Peak knee flexion torques (N·m and N·m/kg) over the frames whose external forces are "
+        "all measured, beside the residuals AddBiomechanics reports (RMS residual force in % "
+        "of body weight and of the peak force, RMS residual moment).",
+        """WITH measured AS (
+  SELECT motion_id, subject_id, frame FROM root_residuals WHERE is_measured
+), knees AS (
+  SELECT t.motion_id, t.subject_id, max(abs(t.torque_nm)) AS peak_knee_nm
+  FROM joint_torques AS t JOIN measured USING (motion_id, subject_id, frame)
+  WHERE t.joint IN ('LKx', 'RKx') AND isfinite(t.torque_nm)
+  GROUP BY t.motion_id, t.subject_id
+)
+SELECT motion_id, subject_id, frames_used, round(peak_knee_nm, 1) AS peak_knee_nm,
+       round(peak_knee_nm / mass_kg, 2) AS peak_knee_nm_per_kg,
+       round(residual_force_rms_pct_weight, 2) AS residual_force_pct_bw,
+       round(residual_force_rms_pct_peak, 2) AS residual_force_pct_peak,
+       round(residual_moment_rms_nm, 2) AS residual_moment_nm
+FROM dynamics_residuals JOIN knees USING (motion_id, subject_id)
+WHERE frames_used > 0
+ORDER BY motion_id, subject_id""",
+    ),
+    SqlExample(
         "Recorded time per subject",
         "Number of motions and total capture duration of each subject.",
         """SELECT ms.subject_id, count(*) AS motions, round(sum(m.duration_s), 2) AS total_s

@@ -399,6 +399,32 @@ def _analysis_charts(motion_dir: Path) -> list[str | None]:
             charts.append(_long_chart(timeline, "segment", "in_contact", segments, 1.0,
                                       f"Contacts (step up = in contact) — {subject}",
                                       "segment"))
+    charts.extend(_dynamics_charts(motion_dir))
+    return charts
+
+
+def _dynamics_charts(motion_dir: Path) -> list[str | None]:
+    """Charts of the inverse dynamics of the subjects with frames whose external forces are
+    all measured: leg joint torques, and the root residuals on those frames."""
+    charts: list[str | None] = []
+    residuals = read_columns(motion_dir / "root_residuals.parquet")
+    torques = read_columns(motion_dir / "joint_torques.parquet")
+    if residuals is None or torques is None or not len(residuals["time_s"]):
+        return charts
+    measured = set(residuals["subject_id"][residuals["is_measured"].astype(bool)].tolist())
+    for subject, rows in _by_time(torques, "subject_id").items():
+        if subject in measured:
+            charts.append(_long_chart(rows, "joint", "torque_nm", LEG_JOINTS, 1.0,
+                                      f"Joint torques, legs — {subject}", "torque (N·m)"))
+    for subject, rows in _by_time(residuals, "subject_id").items():
+        if subject in measured:
+            keep = np.where(rows["is_measured"].astype(bool), 1.0, np.nan)
+            moment = np.sqrt(sum(rows[f"m{a}_nm"] ** 2 for a in "xyz"))
+            charts.append(line_chart(
+                rows["time_s"], [*(Series(f"F{a} (N)", rows[f"f{a}_n"] * keep) for a in "xyz"),
+                                 Series("|M| (N·m)", moment * keep)],
+                title=f"Root residuals on the measured frames — {subject}",
+                x_label="time (s)", y_label="force (N), moment (N·m)"))
     return charts
 
 

@@ -6,8 +6,9 @@ Pure functions, SI units, lab frame (MMM: +z up, floor z = 0). A *wrench* is a (
 
 * :func:`derivatives` — q̇ and q̈ by quartic Savitzky–Golay derivatives over ``window_s``
   (default 0.15 s: 15 frames at 100 Hz, −3 dB near 11 Hz; a quadratic fit would bias q̈ of
-  walking by 8–10 % at that window) on each run of fitted frames, root angles unwrapped first; the external wrenches are smoothed by the same filter
-  (:func:`smoothed`), so that forces and accelerations see the same band.
+  walking by 8–10 % at that window) on each run of fitted frames, root angles unwrapped
+  first; the external wrenches are smoothed by the same filter (:func:`smoothed`), so that
+  forces and accelerations see the same band.
 * :func:`plate_wrenches` — each force plate's wrench per frame from the ``sensor_frames`` table
   (force, moment about the plate's surface centre, centre of pressure, free moment): the
   surface centre is recovered from the loaded frames (CoP and free moment), then every frame's
@@ -105,8 +106,9 @@ def smoothed(values: np.ndarray, rate_hz: float, window_s: float, deriv: int = 0
     for first, stop in mechanics.finite_runs(np.isfinite(flat).all(axis=1)):
         if stop - first < _ORDER + 3:
             continue
-        out[first:stop] = savgol_filter(flat[first:stop], _window(rate_hz, window_s, stop - first),
-                                        _ORDER, deriv=deriv, delta=1.0 / rate_hz, axis=0, mode="interp")
+        window = _window(rate_hz, window_s, stop - first)
+        out[first:stop] = savgol_filter(flat[first:stop], window, _ORDER, deriv=deriv,
+                                        delta=1.0 / rate_hz, axis=0, mode="interp")
     return out.reshape(values.shape)
 
 

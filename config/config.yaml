@@ -23,9 +23,9 @@ ik:
   object_max_gap_s: 0.1
   joint_set: markers
   marker_weights: {}
-# Analysis (rules/analysis.smk, motiondb/analysis/dynamics.py): the inverse dynamics take q̇, q̈
-# and the measured external forces through one quartic Savitzky-Golay filter over
-# dynamics_window_s seconds (0.15 s: 15 frames at 100 Hz, -3 dB near 11 Hz; at least 7 frames).
+# Analysis (rules/analysis.smk, motiondb/analysis/dynamics.py): the inverse dynamics take q̇ and
+# q̈ from a quartic Savitzky-Golay filter over dynamics_window_s seconds (0.15 s: 15 frames at
+# 100 Hz, -3 dB near 11 Hz; at least 7 frames); forces as resampled to the frames.
 analysis:
   dynamics_window_s: 0.15
 # Web videos (rules/video.smk, motiondb/media/publish.py, motiondb/media/anonymise.py): longest side of

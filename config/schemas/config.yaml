@@ -33,7 +33,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      dynamics_window_s: {type: number, exclusiveMinimum: 0, description: "Savitzky-Golay window of the inverse dynamics' q̇, q̈ and external forces, s"}
+      dynamics_window_s: {type: number, exclusiveMinimum: 0, description: "quartic Savitzky-Golay window of the inverse dynamics' q̇ and q̈, s"}
   video:
     type: object
     additionalProperties: false

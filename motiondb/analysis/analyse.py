@@ -122,13 +122,10 @@ def analyse_subject(
     fitted = np.isfinite(q).all(axis=1)
     phases = mechanics.support_phases(contacts, fitted)
     sensors = sensors if sensors is not None else tables.empty("sensor_frames")
-    window = dynamics_options.window_s
     in_contact = dict(zip(contacts.names, contacts.in_contact, strict=True))
-    plates = {name: inverse.smoothed(w, rate_hz, window)
-              for name, w in inverse.plate_wrenches(sensors, len(q)).items()}
+    plates = inverse.plate_wrenches(sensors, len(q))
     external = [*inverse.assign_plates(plates, {f: points[f] for f in inverse.FEET}, in_contact),
-                *(inverse.External(e.name, inverse.smoothed(e.wrench, rate_hz, window), e.segment)
-                  for e in inverse.sensor_wrenches(sensors, kin, q, data=data))]
+                *inverse.sensor_wrenches(sensors, kin, q, data=data)]
     qd, qdd = inverse.derivatives(q, rate_hz, dynamics_options)
     tau = inverse.joint_torques(kin, q, qd, qdd, external, data)
     residual = inverse.root_residuals(kin, q, tau)

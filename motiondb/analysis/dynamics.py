@@ -7,8 +7,9 @@ Pure functions, SI units, lab frame (MMM: +z up, floor z = 0). A *wrench* is a (
 * :func:`derivatives` — q̇ and q̈ by quartic Savitzky–Golay derivatives over ``window_s``
   (default 0.15 s: 15 frames at 100 Hz, −3 dB near 11 Hz; a quadratic fit would bias q̈ of
   walking by 8–10 % at that window) on each run of fitted frames, root angles unwrapped
-  first; the external wrenches are smoothed by the same filter (:func:`smoothed`), so that
-  forces and accelerations see the same band.
+  first. The external forces are used as ingestion resampled them to the frames (a boxcar of
+  one frame period): smoothing them with the same filter smears the load steps at foot
+  strike and cost 8 % RMS of the sample's hip, knee and ankle torques (0.5–1.8 % without).
 * :func:`plate_wrenches` — each force plate's wrench per frame from the ``sensor_frames`` table
   (force, moment about the plate's surface centre, centre of pressure, free moment): the
   surface centre is recovered from the loaded frames (CoP and free moment), then every frame's
@@ -57,8 +58,7 @@ _SENSOR = ("fx_n", "fy_n", "fz_n")
 
 @dataclass(frozen=True)
 class DynamicsOptions:
-    """Filter of the inverse dynamics: quartic Savitzky–Golay window (s) of q̇, q̈ and the
-    external forces."""
+    """Filter of the inverse dynamics: quartic Savitzky–Golay window (s) of q̇ and q̈."""
 
     window_s: float = 0.15
 
@@ -97,8 +97,9 @@ def _window(rate_hz: float, window_s: float, length: int) -> int:
     return min(frames, length if length % 2 else length - 1)
 
 
-def smoothed(values: np.ndarray, rate_hz: float, window_s: float, deriv: int = 0) -> np.ndarray:
-    """``values`` (n, ...) smoothed (``deriv`` 0) or differentiated (1, 2) by a quartic
+def savgol_derivative(values: np.ndarray, rate_hz: float, window_s: float,
+                      deriv: int) -> np.ndarray:
+    """``values`` (n, ...) differentiated ``deriv`` times (1, 2) by a quartic
     Savitzky–Golay filter over ``window_s`` (at least 7 frames), separately on each run of
     finite rows; NaN elsewhere and on runs shorter than 7 frames."""
     flat = values.reshape(len(values), -1)
@@ -115,10 +116,10 @@ def smoothed(values: np.ndarray, rate_hz: float, window_s: float, deriv: int = 0
 def derivatives(q: np.ndarray, rate_hz: float,
                 options: DynamicsOptions = DEFAULT_OPTIONS) -> tuple[np.ndarray, np.ndarray]:
     """q̇ (n, nv) and q̈ (n, nv) of configurations ``q`` (n, nq; every coordinate a 1-DoF joint,
-    nv = nq) by :func:`smoothed`, root angles unwrapped first."""
+    nv = nq) by :func:`savgol_derivative`, root angles unwrapped first."""
     unwrapped = mechanics.unwrap_root(q)
-    return (smoothed(unwrapped, rate_hz, options.window_s, 1),
-            smoothed(unwrapped, rate_hz, options.window_s, 2))
+    return (savgol_derivative(unwrapped, rate_hz, options.window_s, 1),
+            savgol_derivative(unwrapped, rate_hz, options.window_s, 2))
 
 
 def wrench_at(force: np.ndarray, point: np.ndarray, moment: np.ndarray) -> np.ndarray:
@@ -304,8 +305,11 @@ def summarise(residual: np.ndarray, external: Sequence[External], used: np.ndarr
 
 def measured_frames(external: Sequence[External], in_contact: Mapping[str, np.ndarray],
                     fitted: np.ndarray) -> np.ndarray:
-    """Frames (n,) whose external forces are all measured: fitted, and every contact body in
-    contact is a foot that a plate loaded with at least MIN_LOAD_N is applied to."""
+    """Frames (n,) whose external forces are all measured: the motion has force plates or
+    sensors, the frame is fitted, and every contact body in contact is a foot that a plate
+    loaded with at least MIN_LOAD_N is applied to (frames without contact count: flight)."""
+    if not external:
+        return np.zeros(len(fitted), dtype=bool)
     used = fitted.copy()
     for name, contact in in_contact.items():
         segment = _SEGMENTS[name]

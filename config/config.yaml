@@ -32,6 +32,11 @@ calibration:
   motions: 3
   frames: 20
   refit_on_new_motions: false
+# Analysis (rules/analysis.smk, motiondb/analysis/dynamics.py): the inverse dynamics take q̇ and
+# q̈ from a quartic Savitzky-Golay filter over dynamics_window_s seconds (0.15 s: 15 frames at
+# 100 Hz, -3 dB near 11 Hz; at least 7 frames); forces as resampled to the frames.
+analysis:
+  dynamics_window_s: 0.15
 # Web videos (rules/video.smk, motiondb/media/publish.py, motiondb/media/anonymise.py): longest side of
 # the transcode (px), thumbnails in the strip; the CenterFace face detector runs on frames scaled
 # to each short side in detect_short_sides_px, on every detect_every-th frame, and faces are

@@ -36,6 +36,11 @@ properties:
       motions: {type: integer, minimum: 1, description: "motions of a session a calibration is fitted on"}
       frames: {type: integer, minimum: 1, description: "calibration frames"}
       refit_on_new_motions: {type: boolean, description: "fit again when a session gains or loses a motion"}
+  analysis:
+    type: object
+    additionalProperties: false
+    properties:
+      dynamics_window_s: {type: number, exclusiveMinimum: 0, description: "quartic Savitzky-Golay window of the inverse dynamics' q̇ and q̈, s"}
   video:
     type: object
     additionalProperties: false

@@ -73,10 +73,15 @@ CONTACT_ORDER = tuple(f"{s}_{part}" for part in ("foot", "hand", "knee", "elbow"
 
 @dataclass(frozen=True)
 class ContactOptions:
-    """Support thresholds: distance to a surface (m), speed (m/s), shortest run kept (s)."""
+    """Support thresholds: distance to a surface (m); speed (m/s): a point supports while it
+    moves slower than ``speed_mps`` + ``speed_gain`` × the body's speed (the mean horizontal
+    speed of the feet's contact points in that frame: stance feet move more the faster the
+    gait); shortest run kept (s); smoothing of the speeds (s). The speed figures were chosen
+    by two-fold cross-validation over the sample's motions (``python -m bench contacts``)."""
 
     distance_m: float = 0.02
-    speed_mps: float = 0.2
+    speed_mps: float = 0.1
+    speed_gain: float = 0.2
     min_run_s: float = 0.03
     smoothing_s: float = 0.07
 
@@ -284,11 +289,17 @@ def detect_contacts(
     surface = np.full((len(names), n), None, dtype=object)
     support = []
     min_frames = round(options.min_run_s * rate_hz)
+    velocity = {name: smoothed_derivative(p, rate_hz, options.smoothing_s)
+                for name, p in points.items()}
+    feet = np.concatenate([velocity[b.name][..., :2] for b in CONTACT_BODIES
+                           if b.name.endswith("_foot")], axis=1)
+    body = np.linalg.norm(feet, axis=2).mean(axis=1)  # NaN where a foot is not fitted
+    threshold = options.speed_mps + options.speed_gain * body
     for b, name in enumerate(names):
         p = points[name]
         d, where = surface_distance(p, boxes)
-        s = np.linalg.norm(smoothed_derivative(p, rate_hz, options.smoothing_s), axis=2)
-        near = (d <= options.distance_m) & (s <= options.speed_mps)
+        s = np.linalg.norm(velocity[name], axis=2)
+        near = (d <= options.distance_m) & (s <= threshold[:, None])
         fitted = np.isfinite(p).all(axis=(1, 2))
         nearest = np.argmin(np.where(np.isfinite(d), d, np.inf), axis=1)
         rows = np.arange(n)

@@ -7,8 +7,9 @@ For each dataset, every method fits the same frames on the same scaled MMM model
   (slow: only the first ``--subplex-frames`` frames, on one dataset per group unless
   ``--subplex-all``); ``lm`` is run again on exactly those frames for the comparison.
 - ``lm``: the default bounded Levenberg–Marquardt solver.
-- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.recon.calibration`` (n/a while
-  that module is not importable).
+- ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.recon.calibration``,
+  calibrated on the first half of the frames and scored on the second half (out of sample;
+  n/a while that module is not importable).
 - ``opensim``: OpenSim's InverseKinematicsTool (default accuracy 1e-5) on the model exported by
   :func:`to_osim` (the coordinates outside the joint set locked at 0, the root's default pose set
   to the pelvis fit ``lm`` starts from) and the markers written to a .trc file here; its .mot is
@@ -47,7 +48,7 @@ import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -358,15 +359,17 @@ def _calibrate() -> tuple[Callable | None, str]:
 
 
 def run_calibrated(case: Case, repeats: int) -> Result:
-    """``lm`` on the model calibrated to the subject by ``motiondb.recon.calibration.calibrate``."""
+    """``lm`` on the model calibrated to the subject by ``motiondb.recon.calibration.calibrate``
+    on the first half of the frames; the errors are those of the second half (out of sample:
+    frames the calibration never saw)."""
     calibrate, why = _calibrate()
     if calibrate is None:
         return Result(case.name, "lm+calib", note=why)
+    half = len(case.markers) // 2
     start = CLOCK()
     try:
-        calibration = calibrate(
-            case.kin.body, case.marker_set, case.markers, case.rate_hz, frames=CALIBRATION_FRAMES
-        )
+        calibration = calibrate(case.kin.body, case.marker_set, case.markers[:half],
+                                case.rate_hz, frames=CALIBRATION_FRAMES)
     except Exception as exc:  # a colleague's module in progress must not stop the benchmark
         return Result(case.name, "lm+calib", note=f"n/a: calibrate() failed: {exc!r}"[:200])
     took = CLOCK() - start
@@ -374,11 +377,15 @@ def run_calibrated(case: Case, repeats: int) -> Result:
     order = [case.marker_set.labels.index(n) for n in kin.marker_names]
     markers = case.markers[:, order]
     q, seconds, work = run_solver(kin, markers, case.rate_hz, "lm", repeats)
+    held_out = replace(case, markers=case.markers[half:],
+                       truth=None if case.truth is None else case.truth[half:],
+                       reference=None if case.reference is None else case.reference[half:])
     note = (
-        f"{work}; calibrated in {took:.1f} CPU-s on {CALIBRATION_FRAMES} of these frames "
-        "(in-sample); errors against the calibrated markers"
+        f"{work}; calibrated in {took:.1f} CPU-s on {CALIBRATION_FRAMES} frames of the first "
+        f"half; errors on the second half ({len(q) - half} frames, held out) against the "
+        "calibrated markers; time for all frames"
     )
-    return score(case, kin, q, markers, "lm+calib", seconds, note)
+    return score(held_out, kin, q[half:], markers[half:], "lm+calib", seconds, note)
 
 
 def write_trc(path: Path, labels: Sequence[str], markers_m: np.ndarray, rate_hz: float) -> None:

@@ -385,7 +385,8 @@ def run_calibrated(case: Case, repeats: int) -> Result:
         f"half; errors on the second half ({len(q) - half} frames, held out) against the "
         "calibrated markers; time for all frames"
     )
-    return score(held_out, kin, q[half:], markers[half:], "lm+calib", seconds, note)
+    return score(held_out, kin, q[half:], markers[half:], "lm+calib", seconds, note,
+                 timed_frames=len(q))
 
 
 def write_trc(path: Path, labels: Sequence[str], markers_m: np.ndarray, rate_hz: float) -> None:

@@ -8,6 +8,7 @@ once. A results folder holds::
     motions/<id>/manifest.json       ingestion's manifest (motiondb.manifest), also its status
     motions/<id>/<stage>.json        the status of each later stage (motiondb.stage)
     motions/<id>/<table>.parquet     the motion's per-motion tables (PER_MOTION_TABLES)
+    motions/<id>/static_markers.parquet  its subjects' static trial markers (ingestion; internal)
     motions/<id>/motion.xml          the MMM motion (reconstruction)
     motions/<id>/video/              anonymised web videos, posters, thumbnails
     motions/<id>/<stage>.key         what the motion's stage last ran on (motiondb.jobs.batches)
@@ -161,10 +162,17 @@ class Layout:
         """What a motion's stage last ran on (its fingerprint) and wrote (motiondb.jobs.batches)."""
         return self.motion_dir(motion_id) / f"{stage}.key"
 
+    def static_markers(self, motion_id: str) -> Path:
+        """The markers of a motion's subjects' static trials (ingestion; internal: no table
+        of the dataset, never published)."""
+        return self.motion_dir(motion_id) / "static_markers.parquet"
+
     def stage_outputs(self, motion_id: str, stage: str) -> list[Path]:
         """The files a motion's stage writes (for video: also what its folder holds)."""
         files = [self.status(motion_id, stage),
                  *(self.motion_table(motion_id, name) for name in stage_tables(stage))]
+        if stage == STAGES[0] and self.static_markers(motion_id).is_file():
+            files.append(self.static_markers(motion_id))
         if stage == "reconstruct":
             files.append(self.mmm(motion_id))
         if stage == "video" and self.videos(motion_id).is_dir():

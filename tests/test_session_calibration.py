@@ -33,7 +33,7 @@ from motiondb.recon.session import (
     session_groups,
 )
 from motiondb.resources import PROJECT_ROOT
-from motiondb.sample.writer import write_calibration_sample
+from motiondb.sample.writer import SAMPLE_DATE, STATIC_SESSION, write_calibration_sample
 
 SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 
@@ -63,10 +63,10 @@ def test_motions_group_by_subject_and_session() -> None:
 @pytest.fixture(scope="module")
 def calibrated(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """The generator's calibration sample (one subject whose body and marker placement differ
-    from the height-scaled model, one session) through the workflow with calibration on, two
-    of its four motions as sources."""
+    from the height-scaled model; a session of four motions, two of them the sources, and a
+    session of two motions with a static trial) through the workflow with calibration on."""
     raw = tmp_path_factory.mktemp("raw")
-    write_calibration_sample(raw)
+    write_calibration_sample(raw, static_trial=True)
     results = tmp_path_factory.mktemp("results")
     with project_files():
         run = subprocess.run(_command(raw, results), cwd=PROJECT_ROOT, capture_output=True,
@@ -88,7 +88,8 @@ def _truth(raw: Path) -> dict:
 def test_the_perturbed_subject_is_recovered(calibrated: tuple[Path, Path]) -> None:
     raw, results = calibrated
     truth = _truth(raw)
-    values = pq.read_table(Layout(results).table("calibration_values")).to_pylist()
+    values = [r for r in pq.read_table(Layout(results).table("calibration_values")).to_pylist()
+              if r["session"] == SAMPLE_DATE]
     scales = {r["name"]: r["value"] for r in values if r["quantity"] == "segment_scale"}
     for group, factor in scales.items():
         assert factor == pytest.approx(truth["scale_factors"].get(group, 1.0), rel=0.02), group
@@ -113,11 +114,16 @@ def test_held_out_motions_fit_far_better_on_the_session_calibration(
     layout = Layout(results)
     summary = pq.read_table(layout.table("fit_summary")).to_pylist()
     roles = {r["motion_id"]: r["calibration"] for r in summary}
-    assert sorted(roles.values()) == ["held_out", "held_out", "source", "source"]
-    (calibration,) = pq.read_table(layout.table("calibrations")).to_pylist()
-    assert calibration["status"] == "ok" and calibration["motions"] == 4
-    assert set(calibration["source_motions"].split(",")) == {
+    assert sorted(roles.values()) == ["held_out"] * 4 + ["source"] * 2
+    calibrations = {r["session"]: r
+                    for r in pq.read_table(layout.table("calibrations")).to_pylist()}
+    pooled, static = calibrations[SAMPLE_DATE], calibrations[STATIC_SESSION]
+    assert pooled["status"] == "ok" and pooled["motions"] == 4 and pooled["source"] == "motions"
+    assert set(pooled["source_motions"].split(",")) == {
         m for m, role in roles.items() if role == "source"}
+    # the second session is calibrated on its static trial: every frame of its motions held out
+    assert static["source"] == "static" and static["source_motions"] == "calib_reach_05"
+    assert roles["calib_walk_04"] == roles["calib_reach_05"] == "held_out"
     kit = load_marker_sets()["kit"]
     for row in summary:
         frames = pq.read_table(layout.motion_table(row["motion_id"], "fit_frames")).to_pylist()
@@ -146,22 +152,24 @@ def test_a_new_motion_of_the_session_does_not_recalibrate(calibrated: tuple[Path
     shutil.copytree(results, copy_results, symlinks=True)
     before = read_calibration_record(Layout(copy_results).calibration_record)
     walk = copy_raw / "motions" / "calib_walk_00"
-    shutil.copytree(walk, copy_raw / "motions" / "calib_walk_04")
-    (copy_raw / "motions" / "calib_walk_04" / "calib_walk_00.c3d").rename(
-        copy_raw / "motions" / "calib_walk_04" / "calib_walk_04.c3d")
-    spec = (copy_raw / "motions" / "calib_walk_04" / "motion.yaml")
-    spec.write_text(spec.read_text().replace("calib_walk_00.c3d", "calib_walk_04.c3d"))
+    shutil.copytree(walk, copy_raw / "motions" / "calib_walk_09")
+    (copy_raw / "motions" / "calib_walk_09" / "calib_walk_00.c3d").rename(
+        copy_raw / "motions" / "calib_walk_09" / "calib_walk_09.c3d")
+    spec = (copy_raw / "motions" / "calib_walk_09" / "motion.yaml")
+    spec.write_text(spec.read_text().replace("calib_walk_00.c3d", "calib_walk_09.c3d"))
     with project_files():
         run = subprocess.run(_command(copy_raw, copy_results), cwd=PROJECT_ROOT,
                              capture_output=True, text=True)
     assert run.returncode == 0, run.stderr[-3000:]
     after = read_calibration_record(Layout(copy_results).calibration_record)
-    (key,) = after
+    key = ("s02", SAMPLE_DATE)
     assert after[key].fingerprint == before[key].fingerprint
     assert after[key].outputs == before[key].outputs and len(after[key].motions) == 5
+    assert "calibrated subject s02, session " + SAMPLE_DATE not in (
+        Layout(copy_results).log("calibrate.log").read_text())
     summary = {r["motion_id"]: r for r in pq.read_table(
         Layout(copy_results).table("fit_summary")).to_pylist()}
-    assert summary["calib_walk_04"]["calibration"] == "held_out"
+    assert summary["calib_walk_09"]["calibration"] == "held_out"
 
 
 def test_calibration_documents_round_trip(tmp_path: Path) -> None:

@@ -23,7 +23,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.body import markersets
@@ -90,12 +92,16 @@ def read_calibration_record(path: str | Path) -> dict[tuple[str, str], SessionRu
         tuple(e["sources"]), tuple(e["motions"]), e["outputs"]) for e in doc["sessions"]}
 
 
+MEMBERS_FORMAT = 2
+
+
 def _members_of(manifest: Manifest) -> list[list]:
-    """(subject, session, height, mass, marker set) of a manifest's subjects (ok motions)."""
+    """(subject, session, height, mass, marker set, has a static trial) of a manifest's
+    subjects (ok motions)."""
     if not manifest.ok:
         return []
-    return [[s.id, manifest.session or manifest.date or "", s.height_m, s.mass_kg, s.marker_set]
-            for s in manifest.subjects]
+    return [[s.id, manifest.session or manifest.date or "", s.height_m, s.mass_kg, s.marker_set,
+             s.static_trial is not None] for s in manifest.subjects]
 
 
 @dataclass(frozen=True)
@@ -117,8 +123,9 @@ class CalibrateJob:
         ingestion wrote them anew)."""
         state = self.layout.calibrations / "members.json"
         try:
-            known = json.loads(state.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            doc = json.loads(state.read_text(encoding="utf-8"))
+            known = doc["motions"] if doc.get("format") == MEMBERS_FORMAT else {}
+        except (OSError, ValueError, KeyError, AttributeError):
             known = {}
         found = {}
         for motion_id, run in sorted(self.ingested.items()):
@@ -127,20 +134,23 @@ class CalibrateJob:
             if entry is None or entry[0] != digest:
                 entry = [digest, _members_of(read_manifest(self.layout.manifest(motion_id)))]
             found[motion_id] = entry
-        write_atomic(state, json.dumps(found, separators=(",", ":"), sort_keys=True) + "\n")
+        write_atomic(state, json.dumps({"format": MEMBERS_FORMAT, "motions": found},
+                                        separators=(",", ":"), sort_keys=True) + "\n")
         return session_groups(
-            (subject, session, SessionMember(motion_id, height, mass, marker_set))
+            (subject, session, SessionMember(motion_id, height, mass, marker_set, static))
             for motion_id, (_, facts) in found.items()
-            for subject, session, height, mass, marker_set in facts)
+            for subject, session, height, mass, marker_set, static in facts)
 
     def fingerprint(self, subject_id: str, sources: tuple[str, ...],
-                    first: SessionMember) -> str:
+                    members: list[SessionMember]) -> str:
         """What a session's calibration is made from: its sources' marker tables (their
         SHA-256: the markers and their times), the subject's size and marker set, the
         options (never a local path: a moved dataset keeps its calibrations)."""
+        first, static = members[0], _static(members, sources)
         return fingerprint(STAGE, self.shared, self.options.frames, self.ik, subject_id,
-                           [first.height_m, first.mass_kg, first.marker_set],
-                           [[m, self.ingested[m].outputs.get("markers.parquet")]
+                           [first.height_m, first.mass_kg, first.marker_set], static,
+                           [[m, self.ingested[m].outputs.get(
+                               "static_markers.parquet" if static else "markers.parquet")]
                             for m in sources])
 
     def fit(self, subject_id: str, session: str, members: list[SessionMember],
@@ -152,18 +162,28 @@ class CalibrateJob:
         documents = {entry.marker_set: (entry.marker_set_file, entry.marker_set_document)} \
             if entry.marker_set_document is not None else {}
         marker_model = markersets.resolve([entry.marker_set], documents)[entry.marker_set]
-        observed = [marker_matrix(pq.read_table(layout.motion_table(m.motion_id, "markers")),
-                                  subject_id, marker_model.labels, m.n_frames)
-                    for m in manifests]
+        static = _static(members, sources)
+        if static:  # the one source's static trial
+            table = pq.read_table(layout.static_markers(sources[0]))
+            table = table.filter(pc.equal(table["entity_id"], subject_id))
+            times = np.unique(table["time_s"].to_numpy())
+            observed = [marker_matrix(table, subject_id, marker_model.labels, len(times))]
+            rate = 1.0 / float(np.median(np.diff(times))) if len(times) > 1 else 1.0
+        else:
+            observed = [marker_matrix(pq.read_table(layout.motion_table(m.motion_id,
+                                                                        "markers")),
+                                      subject_id, marker_model.labels, m.n_frames)
+                        for m in manifests]
+            rate = float(manifests[0].rate_hz)
         body = scale(load_model(), first.height_m, first.mass_kg)
         try:
-            cal, refs = calibrate_session(body, marker_model, observed, manifests[0].rate_hz,
+            cal, refs = calibrate_session(body, marker_model, observed, rate,
                                           self.options.frames, self.ik)
         except MotionDBError as exc:
             raise MotionDBError(f"subject {subject_id} ({entry.marker_set} markers), session "
                                 f"{session}, calibrated on {', '.join(sources)}: {exc}") from exc
         doc = calibration_document(subject_id, session, first, cal, sources, refs,
-                                   len(members))
+                                   len(members), "static" if static else "motions")
         texts = {".json": document_text(doc), ".urdf": to_urdf(cal.body, cal.markers),
                  ".osim": to_osim(cal.body, cal.markers)}
         for suffix, text in texts.items():
@@ -181,9 +201,11 @@ class CalibrateJob:
         for (subject_id, session), members in groups.items():
             before = previous.get((subject_id, session))
             ids = [m.motion_id for m in members]
-            sources = choose_sources(ids, before.sources if before else None,
-                                     self.options.motions, self.options.refit_on_new_motions)
-            wanted = self.fingerprint(subject_id, sources, members[0])
+            trials = [m.motion_id for m in members if m.static_trial]
+            sources = (trials[0],) if trials else choose_sources(
+                ids, before.sources if before else None, self.options.motions,
+                self.options.refit_on_new_motions)
+            wanted = self.fingerprint(subject_id, sources, members)
             if before is not None and before.fingerprint == wanted and before.status == "ok" \
                     and self._still_there(subject_id, session, before.outputs):
                 runs.append(SessionRun(subject_id, session, "ok", None, wanted, sources,
@@ -219,6 +241,12 @@ class CalibrateJob:
         for path in sorted(self.layout.calibrations.glob("*/*")):
             if path.suffix in SUFFIXES and (path.parent.name, path.stem) not in kept:
                 path.unlink()
+
+
+def _static(members: list[SessionMember], sources: tuple[str, ...]) -> bool:
+    """Whether a session's calibration comes from the static trial of its one source (a
+    session with a static trial is calibrated on it)."""
+    return len(sources) == 1 and any(m.static_trial for m in members if m.motion_id == sources[0])
 
 
 def calibration_tables(layout: Layout, sessions: Mapping[tuple[str, str], SessionRun]

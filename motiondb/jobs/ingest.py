@@ -113,6 +113,11 @@ class IngestJob:
         result = result or failed_ingest(motion_id, status.error)
         for name in stage_tables(STAGE):
             tables.write_table(self.layout.motion_table(motion_id, name), result.tables[name])
+        static = self.layout.static_markers(motion_id)
+        if result.static_markers is None:
+            static.unlink(missing_ok=True)
+        else:
+            tables.write_table(static, result.static_markers)
         manifest = result.manifest
         manifest = replace(manifest, error=manifest.error and public_message(manifest.error, roots),
                            warnings=tuple(public_message(w, roots) for w in manifest.warnings))

@@ -16,6 +16,7 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from motiondb import privacy
 from motiondb.db import tables
@@ -46,11 +47,28 @@ _FORCE_UNITS = {"N": 1.0, "kN": 1000.0, "mN": 1e-3}
 
 @dataclass(frozen=True)
 class MotionIngest:
-    """Result of ingesting one motion: its manifest and its per-motion tables
-    (:func:`motiondb.layout.stage_tables` of ``ingest``)."""
+    """Result of ingesting one motion: its manifest, its per-motion tables
+    (:func:`motiondb.layout.stage_tables` of ``ingest``) and the markers of its subjects'
+    static trials (internal: never published; None without static trials)."""
 
     manifest: Manifest
     tables: dict[str, pa.Table]
+    static_markers: pa.Table | None = None
+
+
+def static_markers(motion_id: str, spec: MotionSpec) -> pa.Table | None:
+    """The markers of the subjects' static trials in the long ``markers`` layout (entity: the
+    subject; only the markers of its prefix), None when no subject has one."""
+    parts = []
+    for subject in spec.subjects:
+        if subject.static_trial is None:
+            continue
+        recording = c3d.read_c3d(subject.static_trial.source)
+        owner = [subject.id if _norm_prefix(p) == _norm_prefix(subject.prefix) else None
+                 for p in recording.prefixes]
+        table = markers_table(motion_id, recording, owner)
+        parts.append(table.filter(pc.equal(table["entity_id"], subject.id)))
+    return pa.concat_tables(parts) if parts else None
 
 
 PER_MOTION_TABLES = stage_tables("ingest")
@@ -485,6 +503,7 @@ def ingest_motion(
             recording, spec, {o.id: object_model(o.id) for o in spec.objects}, labels
         )
         videos, video_warnings = _videos(spec, recording.duration_s)
+        static = static_markers(motion_id, spec)
     except InputError as exc:
         return failed_ingest(motion_id, exc, known)
     produced = {
@@ -511,7 +530,7 @@ def ingest_motion(
         analog_units=tuple(recording.analog.units),
         rows={name: table.num_rows for name, table in sorted(produced.items())},
     )
-    return MotionIngest(manifest, produced)
+    return MotionIngest(manifest, produced, static)
 
 
 def file_facts(spec: MotionSpec) -> tuple[dict[str, dict], tuple[dict, ...]]:

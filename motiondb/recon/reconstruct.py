@@ -143,7 +143,7 @@ def subject_tables(motion_id: str, result: SubjectFit, solver: str) -> dict[str,
     fitted = fit.fitted
     held_out = fitted & ~in_sample
     role = ("none" if result.calibration is None
-            else "source" if motion_id in result.calibration.source_motions else "held_out")
+            else "source" if result.calibration.fitted_on(motion_id) else "held_out")
     summary = tables.to_arrow(
         "fit_summary",
         {

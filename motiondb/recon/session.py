@@ -12,6 +12,10 @@ reconstructed on the calibrated model: for the motions that were not sources eve
 of sample, for the sources the frames the calibration was fitted on are marked (the
 ``fit_frames`` table's ``calibration_frame``) and the held-out errors leave them out.
 
+When the raw data has a static trial of the subject in the session (``subjects[].static_trial``
+of any of its motions of the session; the first motion in id order that has one), the
+calibration is fitted on the static trial instead, and every motion's frames are out of sample.
+
 A calibration document (JSON, :func:`calibration_document`) holds what the calibration came
 from and what it found; :func:`session_model` turns it back into the calibrated model.
 """
@@ -49,6 +53,7 @@ class SessionMember:
     height_m: float
     mass_kg: float
     marker_set: str
+    static_trial: bool = False
 
 
 def session_groups(
@@ -102,12 +107,15 @@ def calibrate_session(
 def calibration_document(
     subject_id: str, session: str, member: SessionMember, cal: Calibration,
     sources: Sequence[str], refs: Sequence[tuple[int, int]], motions: int,
+    source: str = "motions",
 ) -> dict:
     """The JSON document of a session calibration (``member``: the subject's size and marker
-    set; ``refs``: its frames as (index into ``sources``, frame))."""
+    set; ``refs``: its frames as (index into ``sources``, frame); ``source``: ``motions``
+    (frames of the source motions) or ``static`` (frames of the static trial of the one source
+    motion))."""
     return {
         "format": DOCUMENT_FORMAT, "subject_id": subject_id, "session": session,
-        "source": "motions", "source_motions": list(sources),
+        "source": source, "source_motions": list(sources),
         "height_m": member.height_m, "mass_kg": member.mass_kg,
         "marker_set": member.marker_set, "motions": motions,
         "frames": [[sources[s], f] for s, f in refs],
@@ -131,6 +139,7 @@ class SessionCalibration:
     subject_id: str
     session: str
     marker_set: str
+    source: str
     source_motions: tuple[str, ...]
     frames: tuple[tuple[str, int], ...]
     scale_factors: Mapping[str, float]
@@ -140,8 +149,15 @@ class SessionCalibration:
     error_after_m: float
 
     def frames_of(self, motion_id: str) -> frozenset[int]:
-        """The frames of ``motion_id`` the calibration was fitted on."""
+        """The frames of ``motion_id`` the calibration was fitted on (none when it was fitted
+        on a static trial)."""
+        if self.source == "static":
+            return frozenset()
         return frozenset(f for m, f in self.frames if m == motion_id)
+
+    def fitted_on(self, motion_id: str) -> bool:
+        """Whether frames of ``motion_id`` itself were among the calibration's."""
+        return bool(self.frames_of(motion_id))
 
 
 def read_calibration(text: str) -> SessionCalibration:
@@ -151,7 +167,8 @@ def read_calibration(text: str) -> SessionCalibration:
         raise MotionDBError(f"expected a calibration document of format {DOCUMENT_FORMAT}, "
                             f"found {doc.get('format')!r}")
     return SessionCalibration(
-        doc["subject_id"], doc["session"], doc["marker_set"], tuple(doc["source_motions"]),
+        doc["subject_id"], doc["session"], doc["marker_set"], doc["source"],
+        tuple(doc["source_motions"]),
         tuple((m, int(f)) for m, f in doc["frames"]),
         {k: float(v) for k, v in doc["scale_factors"].items()},
         {k: float(v) for k, v in doc["segment_scales"].items()},

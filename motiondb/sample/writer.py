@@ -256,6 +256,8 @@ def subject_kinematics(subject: str, marker_set: str = "kit",
 
 SAMPLE_DATE = "2026-11-02"
 """The date of every sample motion, so their session (motion.yaml has no session)."""
+STATIC_SESSION = "day-2"
+"""The calibration sample's second session, calibrated on a static trial."""
 PERTURBATION: dict[str, dict] = {
     "scale_factors": {"trunk": 1.03, "upper_arm": 1.04, "forearm": 0.95, "thigh": 1.05,
                       "shank": 0.96},
@@ -1048,6 +1050,7 @@ def _write_take(
         "objects": [{"id": o, "prefix": ""} for o in take.objects],
         "tags": meta["tags"],
         "date": SAMPLE_DATE,
+        **({"session": meta["session"]} if "session" in meta else {}),
         "institution": "motiondb-lab",
         "project": "sample",
         "comment": meta["comment"],
@@ -1159,28 +1162,41 @@ def _reach(motion_id: str, seconds: float, phase: float) -> Take:
                                 perturbation=PERTURBATION)
 
 
-def write_calibration_sample(root: str | Path, n_motions: int = 4, seconds: float = 3.0
-                             ) -> list[str]:
+def write_calibration_sample(root: str | Path, n_motions: int = 4, seconds: float = 3.0,
+                             static_trial: bool = False) -> list[str]:
     """Write ``n_motions`` motions of one subject in one session whose real body and marker
     placement differ from the height-scaled model (:data:`PERTURBATION`), walks at several
-    speeds and reaching, without video; the truth goes to ``ground_truth/calibration.json``
-    (subject, session, scale factors by group, marker offset changes in m)."""
+    speeds and reaching, without video; with ``static_trial``, a second session of the same
+    subject (:data:`STATIC_SESSION`: a walk and a reach) whose reach names a reference trial
+    (``static.c3d``: 2 s of reaching, standing) as ``subjects[].static_trial``. The truth goes
+    to ``ground_truth/calibration.json`` (subject, scale factors by group, marker offset
+    changes in m: the same in both sessions)."""
     root = Path(root)
     _write_common(root)
     ids = []
-    for i in range(n_motions):
+    for i in range(n_motions + 2 * static_trial):
         speed = (0.7, 1.0, 1.3, 1.6)[i % 4]
+        session = {} if i < n_motions else {"session": STATIC_SESSION}
         if i % 2:
             take = _reach(f"calib_reach_{i:02d}", seconds, phase=0.9 * i)
-            meta = {"tags": ["motion/manipulation"], "comment": "Reaching (calibration sample)."}
+            meta = {"tags": ["motion/manipulation"], "comment": "Reaching (calibration sample).",
+                    **session}
         else:
             take = _walk(f"calib_walk_{i:02d}", CALIBRATION_SUBJECT, speed, seconds,
                          perturbation=PERTURBATION, yaw0=0.7 * i)
-            meta = {"tags": ["walk"], "comment": f"Walk at {speed:.1f} m/s (calibration sample)."}
+            meta = {"tags": ["walk"], "comment": f"Walk at {speed:.1f} m/s (calibration sample).",
+                    **session}
         _write_take(root, take, meta, np.random.default_rng(SEED + 2000 + i), video=False)
         ids.append(take.motion_id)
-    truth = {"subject_id": CALIBRATION_SUBJECT, "session": SAMPLE_DATE,
-             "scale_factors": PERTURBATION["scale_factors"],
+    if static_trial:
+        folder = root / "motions" / ids[-1]
+        trial = _reach("static", 2.0, phase=2.0)
+        labels, points = _c3d_markers(trial, np.random.default_rng(SEED + 3000))
+        write_c3d(folder / "static.c3d", rate_hz=RATE_HZ, labels=labels, points_m=points)
+        spec = yaml.safe_load((folder / "motion.yaml").read_text(encoding="utf-8"))
+        spec["subjects"][0]["static_trial"] = "static.c3d"
+        write_atomic(folder / "motion.yaml", _yaml(spec))
+    truth = {"subject_id": CALIBRATION_SUBJECT, "scale_factors": PERTURBATION["scale_factors"],
              "offset_changes_m": {k: list(v) for k, v in PERTURBATION["offset_changes_m"].items()}}
     write_atomic(root / "ground_truth" / "calibration.json",
                  json.dumps(truth, indent=1, sort_keys=True) + "\n")

@@ -47,6 +47,7 @@ class SubjectAnalysis:
     torque_joints: tuple[str, ...]  # the coordinates of the columns of torques_nm
     torques_nm: np.ndarray  # (n, len(torque_joints)) joint torques
     residual: np.ndarray  # (n, 6) root residual wrench about the pelvis origin
+    external: tuple[inverse.External, ...]  # the measured wrenches and the segments they load
     measured: np.ndarray  # (n,) frames whose external forces are all measured
     summary: inverse.Summary
     mass_kg: float
@@ -134,8 +135,8 @@ def analyse_subject(
     torque_joints = kin.body.joint_set("markers")
     index = [kin.coordinate_names.index(j) for j in torque_joints]
     return SubjectAnalysis(subject_id, times, joints, positions, dyn, contacts, margin, phases,
-                           torque_joints, tau[:, index], residual, measured, summary,
-                           kin.body.mass)
+                           torque_joints, tau[:, index], residual, tuple(external), measured,
+                           summary, kin.body.mass)
 
 
 def joint_centres(body: BodyModel) -> tuple[tuple[str, str], ...]:

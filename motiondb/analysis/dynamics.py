@@ -28,6 +28,10 @@ Pure functions, SI units, lab frame (MMM: +z up, floor z = 0). A *wrench* is a (
   pelvis origin, lab axes, that the root would need besides the measured forces.
 * :func:`summarise` — AddBiomechanics' per-motion figures over the frames used: RMS residual
   force (N, % of body weight, % of the peak measured force) and RMS residual moment (N·m).
+
+Gravity is :data:`motiondb.body.model.GRAVITY` (standard gravity, as in the OpenSim export),
+which :func:`motiondb.body.kinematics.build` sets on the pinocchio model; the body weight is
+reported against it.
 """
 
 from __future__ import annotations
@@ -43,10 +47,8 @@ from scipy.signal import savgol_filter
 
 from motiondb.analysis import mechanics
 from motiondb.body.kinematics import Kinematics
+from motiondb.body.model import GRAVITY
 
-GRAVITY = 9.81
-"""Gravity of the models, m/s² (pinocchio's default, which :func:`joint_torques` applies; the
-body weight is reported against it)."""
 MIN_LOAD_N = 20.0
 """A plate pushing with less normal force carries no wrench, and a foot it is applied to with
 less does not count as measured (the C3D writer's CoP threshold)."""
@@ -99,7 +101,7 @@ def _window(rate_hz: float, window_s: float, length: int) -> int:
 
 def savgol_derivative(values: np.ndarray, rate_hz: float, window_s: float,
                       deriv: int) -> np.ndarray:
-    """``values`` (n, ...) differentiated ``deriv`` times (1, 2) by a quartic
+    """``values`` (n, ...) differentiated ``deriv`` times (0: smoothed; 1, 2) by a quartic
     Savitzky–Golay filter over ``window_s`` (at least 7 frames), separately on each run of
     finite rows; NaN elsewhere and on runs shorter than 7 frames."""
     flat = values.reshape(len(values), -1)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from motiondb.body.model import ROOT_JOINTS, BodyModel, MarkerSet
+from motiondb.body.model import GRAVITY, ROOT_JOINTS, BodyModel, MarkerSet
 
 _UNIT_JOINTS = {
     (1.0, 0.0, 0.0): pin.JointModelRX,
@@ -76,6 +76,7 @@ def build(body: BodyModel, markers: MarkerSet | None = None) -> Kinematics:
     """Build the pinocchio model of ``body`` (a scaled or the normalised model)."""
     model = pin.Model()
     model.name = body.name
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -GRAVITY]), np.zeros(3))
     limits: list[tuple[float, float]] = []
     joint_frames: dict[int, int] = {}
 

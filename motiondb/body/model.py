@@ -21,6 +21,9 @@ from motiondb.errors import ModelError
 from motiondb.resources import MARKERSET_DIR, MODEL_DIR
 
 DEFAULT_MODEL = MODEL_DIR / "mmm.yaml"
+GRAVITY = 9.80665
+"""Standard gravity (m/s², along −z) of every model: the pinocchio model of
+:func:`motiondb.body.kinematics.build` (whose inverse dynamics apply it) and the OpenSim export."""
 ROOT_JOINTS = ("root_x", "root_y", "root_z", "root_yaw", "root_pitch", "root_roll")
 """Root coordinates in configuration order: position (m), then yaw, pitch, roll (rad) such that
 R = Rz(yaw)·Ry(pitch)·Rx(roll) (MMM's RootRotation stores (roll, pitch, yaw))."""

@@ -3,7 +3,8 @@
 One OpenSim body per segment and one CustomJoint per segment whose SpatialTransform holds the
 segment's rotational DoF in MMM order (successive, body-fixed axes); the root is a CustomJoint
 to ground with yaw, pitch, roll and x, y, z translations, so coordinates carry the names of
-:data:`motiondb.body.model.ROOT_JOINTS` and of the MMM joints. Gravity is −z (MMM's frame, z up).
+:data:`motiondb.body.model.ROOT_JOINTS` and of the MMM joints. Gravity is
+:data:`motiondb.body.model.GRAVITY` along −z (MMM's frame, z up), as in MotionDB's dynamics.
 OpenSim needs positive masses on bodies with mobilities: massless MMM segments (phalanges, eyes,
 midfoot, toes) get a token mass of 1 µg, which leaves whole-body figures unchanged.
 """
@@ -15,7 +16,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from motiondb.body.model import ROOT_JOINTS, BodyModel, MarkerSet
+from motiondb.body.model import GRAVITY, ROOT_JOINTS, BodyModel, MarkerSet
 
 _TOKEN_MASS_KG = 1e-9
 _TOKEN_INERTIA = 1e-12
@@ -104,7 +105,7 @@ def to_osim(body: BodyModel, markers: MarkerSet | None = None) -> str:
     """OpenSim model text of ``body`` (metres, kilograms) with the markers of ``markers``."""
     document = ET.Element("OpenSimDocument", Version="40000")
     model = ET.SubElement(document, "Model", name=body.name)
-    _text(model, "gravity", "0 0 -9.80665")
+    _text(model, "gravity", _num((0.0, 0.0, -GRAVITY)))
     _text(model, "length_units", "meters")
     _text(model, "force_units", "N")
     ET.SubElement(model, "Ground", name="ground")

@@ -28,8 +28,8 @@ import pinocchio as pin
 
 from motiondb.analysis.dynamics import External, centre_of_pressure, joint_torques, wrench_at
 from motiondb.body.kinematics import Kinematics
+from motiondb.body.model import GRAVITY
 
-GRAVITY = 9.80665
 SHIFT_SIGMA_FRAMES = 6.0
 """Gaussian smoothing of each pelvis shift (frames): the shift stays below ~3 Hz, so that the
 balanced motion's accelerations stay in the band an inverse-dynamics filter passes."""

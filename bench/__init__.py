@@ -7,6 +7,6 @@ numpy at package import time, so ``bench.__main__`` can fix the BLAS thread coun
 
 BENCHMARKS = (
     "ik", "site", "query", "analysis", "release", "video", "fuzz_c3d", "fuzz_metadata", "faults",
-    "planning", "scale", "agreement",
+    "planning", "scale", "agreement", "dynamics",
 )
 """Benchmark modules of this package, run in this order by ``python -m bench``."""

@@ -23,17 +23,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
-from bench.ik import _quiet_stdout, read_mot
+from bench.ik import _environment, _quiet_stdout, read_mot
 from motiondb.analysis import dynamics, mechanics
 from motiondb.analysis.analyse import SubjectAnalysis, analyse, configurations
 from motiondb.body.kinematics import Kinematics, build
@@ -215,6 +213,7 @@ class Comparison:
     rows: tuple[Row, ...]
     frames_used: int
     frames_run: int
+    rate_hz: float
     first_time_s: float
     last_time_s: float
     opensim_s: float
@@ -257,25 +256,20 @@ def compare(workdir: Path) -> Comparison:
             residual_rnea[used, i]
         rows.append(Row(f"residual {name[:2]}", "N" if i < 3 else "N·m", _rms(ours),
                         _rms(theirs), _rms(ours - theirs), _rms(rnea - theirs)))
-    return Comparison(tuple(rows), int(used.sum()), stop - first, float(times[0]),
+    return Comparison(tuple(rows), int(used.sum()), stop - first, walking.rate_hz, float(times[0]),
                       float(times[-1]), took, result.summary)
 
 
 def report(comparison: Comparison, pinning: str, seconds: float) -> list[str]:
     """Markdown lines of the comparison."""
-    import opensim
-    import pinocchio
-
     c = comparison
     s = c.motiondb_residual
     lines = [
         "## Inverse dynamics against OpenSim's ID tool (walking2.c3d)", "",
-        f"- date: {datetime.now(UTC):%Y-%m-%d %H:%M} UTC; "
-        f"{platform.processor() or platform.machine()}; process {pinning}; load average "
-        + " ".join(f"{x:.1f}" for x in os.getloadavg()),
-        f"- pinocchio {pinocchio.__version__}, opensim {opensim.GetVersionAndDate()}",
+        *_environment(pinning),
+        "- load average " + " ".join(f"{x:.1f}" for x in os.getloadavg()),
         f"- frames: {c.frames_used} used by the analysis (is_measured) of {c.frames_run} fitted "
-        f"(one run, {c.first_time_s:.3f}–{c.last_time_s:.3f} s, 250 Hz); OpenSim's tool "
+        f"(one run, {c.first_time_s:.3f}–{c.last_time_s:.3f} s, {c.rate_hz:g} Hz); OpenSim's tool "
         f"{c.opensim_s:.1f} s, whole benchmark {seconds:.1f} s",
         f"- MotionDB's residual on those frames: {s.force_rms_n:.1f} N RMS "
         f"({s.force_rms_pct_weight:.1f} % of body weight), {s.moment_rms_nm:.1f} N·m", "",

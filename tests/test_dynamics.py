@@ -108,3 +108,24 @@ def test_removing_a_plate_leaves_a_large_residual(workflow_results: Path) -> Non
     assert np.sqrt(np.mean(force**2)) < 0.05 * weight
     assert np.sqrt(np.mean(without**2)) > 0.3 * weight
     assert missing.measured.sum() < 0.7 * used.sum()
+
+
+def test_torques_equal_opensims_inverse_dynamics(shared_data: Path, tmp_path: Path) -> None:
+    """OpenSim's InverseDynamicsTool on OpenSim's walking2.c3d (bench/dynamics.py): the exported
+    .osim, our smoothed angles and each foot's assigned plate wrenches. Given OpenSim's own q̇
+    and q̈, our RNEA gives its generalised forces to 1e-6 of their RMS (measured ≤ 5e-8: round
+    off; a gravity of 9.81 against the export's 9.80665 alone was 1.2e-4, a swapped axis or
+    sign is of order 1). As each tool differentiates the angles, the ankle flexion torques,
+    set by the measured ground reaction more than by the foot's small inertia, agree within
+    3 % (measured 0.9 and 1.1 %); hips and knees depend on q̈ of the body above and differ by
+    32–156 % on this reconstruction (README, Motion analysis), so they are not asserted."""
+    pytest.importorskip("opensim")
+    from bench.dynamics import compare
+
+    comparison = compare(tmp_path)
+    assert comparison.frames_used > 400  # both stances on the plates and the steps between
+    for row in comparison.rows:
+        assert row.rnea_diff_rms < 1e-6 * row.opensim_rms, row
+    for row in comparison.rows:
+        if row.name in ("LAx", "RAx"):
+            assert row.stage_diff_rms < 0.03 * row.opensim_rms, row

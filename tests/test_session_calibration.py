@@ -6,6 +6,7 @@ truth, real KIT markers the held-out check."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -221,3 +222,17 @@ def test_real_kit_markers_held_out_in_time(shared_data: Path) -> None:
         print(f"KIT {name[:30]}: second half ({len(rest)} frames) {before * 1e3:.1f} mm "
               f"(height-scaled) -> {after * 1e3:.1f} mm on the first half's calibration")
         assert after < 0.6 * before
+
+
+def test_the_subject_page_links_its_calibrated_models(calibrated: tuple[Path, Path]) -> None:
+    _, results = calibrated
+    page = (results / "site" / "subject" / "s02.html").read_text(encoding="utf-8")
+    section = page[page.index("<h2>Calibrations</h2>"):page.index("<h2>Motions")]
+    assert SAMPLE_DATE in section and STATIC_SESSION in section
+    assert "static trial of calib_reach_05" in section
+    links = re.findall(r'href="\.\./(files/derived/calibrations/[^"]+)"', section)
+    assert len(links) == 4  # URDF and OpenSim model of each session
+    for link in links:
+        copy = results / "site" / link
+        original = results / link.removeprefix("files/derived/")
+        assert copy.read_bytes() == original.read_bytes()

@@ -584,7 +584,7 @@ def build_site(
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
     catalog = load_catalog(results_root / "tables",
-                           optional=("videos", "motion_stages"))
+                           optional=("videos", "motion_stages", "calibrations"))
     with connect(index) as con:
         tree = index_tree(con)
         errors = fit_errors(con)
@@ -729,11 +729,20 @@ def build_site(
             by_subject.get(subject_id, []).append(record)
         for object_id in set(record["objects"]):
             by_object.get(object_id, []).append(record)
+    calibrations: dict[str, list[dict]] = {}
+    for row in sorted(catalog.table("calibrations"), key=lambda r: r["session"]):
+        models = {}
+        for kind in ("model_urdf", "model_osim"):  # derived/calibrations/<subject>/<session>.*
+            if row[kind] and (source := layout.local(row[kind])).is_file():
+                writer.copy(f"files/{row[kind]}", source)
+                models[kind] = f"files/{row[kind]}"
+        calibrations.setdefault(row["subject_id"], []).append({**row, "files": models})
     for subject_id, subject in sorted(subjects.items()):
         performed = by_subject[subject_id]
         for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
             shared(relative, "subject.html", subject=subject, motions=members,
-                   total=len(performed), number=number, pages=pages)
+                   total=len(performed), number=number, pages=pages,
+                   calibrations=calibrations.get(subject_id, []))
     for object_id, obj in sorted(objects.items()):
         used = by_object[object_id]
         for relative, members, number, pages in paged(f"object/{object_id}", used):

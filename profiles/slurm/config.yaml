@@ -19,6 +19,7 @@ default-resources:
 set-resources:
   sample_dataset: {mem_mb: 1000, runtime: 10}
   ingest: {mem_mb: 1000, runtime: 60}
+  calibrate: {mem_mb: 1500, runtime: 60}
   reconstruct: {mem_mb: 1500, runtime: 240}
   analysis: {mem_mb: 1500, runtime: 120}
   video: {mem_mb: 1500, runtime: 240}

@@ -76,8 +76,9 @@ class ContactOptions:
     """Support thresholds: distance to a surface (m); speed (m/s): a point supports while it
     moves slower than ``speed_mps`` + ``speed_gain`` × the body's speed (the mean horizontal
     speed of the feet's contact points in that frame: stance feet move more the faster the
-    gait); shortest run kept (s); smoothing of the speeds (s). The speed figures were chosen
-    by two-fold cross-validation over the sample's motions (``python -m bench contacts``)."""
+    gait); shortest run kept (s); smoothing of the speeds (s). The speed figures were tuned
+    on the sample's motions; ``python -m bench contacts`` gives the tuning's out-of-sample
+    rates by two-fold cross-validation."""
 
     distance_m: float = 0.02
     speed_mps: float = 0.1

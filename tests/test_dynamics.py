@@ -129,3 +129,16 @@ def test_torques_equal_opensims_inverse_dynamics(shared_data: Path, tmp_path: Pa
     for row in comparison.rows:
         if row.name in ("LAx", "RAx"):
             assert row.stage_diff_rms < 0.03 * row.opensim_rms, row
+
+
+def test_a_plate_goes_to_the_foot_standing_on_it() -> None:
+    """The foot whose sole is nearest the centre of pressure in 3-D, not a swing foot passing
+    above the plate closer in plan (contact detection is not asked)."""
+    n = 3
+    wrench = np.zeros((n, 6))
+    wrench[:, 2] = 600.0  # 600 N straight up at the origin: the CoP is (0, 0, 0)
+    wrench[1] = 0.0  # an unloaded frame carries none
+    stance = np.tile([[0.06, 0.0, 0.0], [0.10, 0.0, 0.0]], (n, 1, 1))  # on the floor, 6 cm off
+    swing = np.tile([[0.0, 0.01, 0.12], [0.04, 0.01, 0.12]], (n, 1, 1))  # above it, 1 cm off
+    (plate,) = dynamics.assign_plates({"plate": wrench}, {"l_foot": stance, "r_foot": swing})
+    assert plate.segment.tolist() == ["l_hindfoot", None, "l_hindfoot"]

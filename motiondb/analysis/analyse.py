@@ -125,7 +125,7 @@ def analyse_subject(
     sensors = sensors if sensors is not None else tables.empty("sensor_frames")
     in_contact = dict(zip(contacts.names, contacts.in_contact, strict=True))
     plates = inverse.plate_wrenches(sensors, len(q))
-    external = [*inverse.assign_plates(plates, {f: points[f] for f in inverse.FEET}, in_contact),
+    external = [*inverse.assign_plates(plates, {f: points[f] for f in inverse.FEET}),
                 *inverse.sensor_wrenches(sensors, kin, q, data=data)]
     qd, qdd = inverse.derivatives(q, rate_hz, dynamics_options)
     tau = inverse.joint_torques(kin, q, qd, qdd, external, data)

@@ -16,8 +16,9 @@ Pure functions, SI units, lab frame (MMM: +z up, floor z = 0). A *wrench* is a (
   moment is carried to the lab origin, so frames whose CoP is undefined (normal force below
   the reader's threshold) keep their force. Plates are taken as level (normal +z).
 * :func:`assign_plates` — the rule that applies a plate to a body: per frame, to the foot
-  (hindfoot segment, which carries the foot's mass) nearest its centre of pressure among the
-  feet in contact, or among all feet when none is; unloaded frames carry no wrench.
+  (hindfoot segment, which carries the foot's mass) with a sole point nearest its centre of
+  pressure in 3-D (the foot standing on the plate, whether or not contact detection saw it);
+  unloaded frames carry no wrench.
 * :func:`sensor_wrenches` — a 3-axis force sensor (``sensor_frames``; sensor axes taken as lab
   axes, the force the subject receives) applied at the palm of the segment the sensor is named
   after when it is one, else of ``default_segment`` (a hand-held sensor).
@@ -190,22 +191,19 @@ def centre_of_pressure(wrench: np.ndarray) -> np.ndarray:
     return out
 
 
-def assign_plates(plates: Mapping[str, np.ndarray], feet: Mapping[str, np.ndarray],
-                  in_contact: Mapping[str, np.ndarray]) -> list[External]:
+def assign_plates(plates: Mapping[str, np.ndarray],
+                  feet: Mapping[str, np.ndarray]) -> list[External]:
     """Force plates (name → wrench (n, 6)) applied to feet: per loaded frame, to the foot (name
-    → sole point positions (n, k, 3), e.g. :func:`mechanics.contact_points`) whose nearest sole
-    point is horizontally nearest the plate's CoP, among the feet ``in_contact`` (name → (n,))
-    in that frame, or among all feet when none is."""
+    → sole point positions (n, k, 3), e.g. :func:`mechanics.contact_points`) with a sole point
+    nearest the plate's centre of pressure (on the floor; 3-D distance, so a swing foot passing
+    over the plate loses to the foot standing on it, whether or not contact detection saw it)."""
     names = list(feet)
     out = []
     for plate, wrench in plates.items():
         cop = centre_of_pressure(wrench)
-        distance = np.stack([np.nanmin(np.linalg.norm(feet[f][..., :2] - cop[:, None, :2],
-                                                       axis=2), axis=1, initial=np.inf)
-                             for f in names], axis=1)
-        touching = np.stack([in_contact[f] for f in names], axis=1)
-        nearest = np.argmin(np.where(touching.any(axis=1, keepdims=True) & ~touching, np.inf,
-                                     distance), axis=1)
+        distance = np.stack([np.nanmin(np.linalg.norm(feet[f] - cop[:, None, :], axis=2),
+                                       axis=1, initial=np.inf) for f in names], axis=1)
+        nearest = np.argmin(distance, axis=1)
         segment = np.array([_SEGMENTS[names[k]] for k in nearest], dtype=object)
         segment[~np.isfinite(cop[:, 0]) | ~np.isfinite(distance).any(axis=1)] = None
         out.append(External(plate, wrench, segment))

@@ -236,3 +236,24 @@ def test_the_subject_page_links_its_calibrated_models(calibrated: tuple[Path, Pa
         copy = results / "site" / link
         original = results / link.removeprefix("files/derived/")
         assert copy.read_bytes() == original.read_bytes()
+
+
+def test_an_unreadable_manifest_leaves_only_its_motion_out(tmp_path: Path) -> None:
+    import logging
+
+    from motiondb.jobs.batches import MotionRun
+    from motiondb.jobs.calibrate import CalibrateJob
+    from motiondb.manifest import Manifest, SubjectEntry, write_manifest
+    from motiondb.recon.session import SessionOptions
+
+    layout = Layout(tmp_path)
+    write_manifest(layout.manifest("good"), Manifest(
+        "good", "ok", date="2026-01-01", session="s1",
+        subjects=(SubjectEntry("s02", 1.78, 76.0, "kit"),)))
+    layout.manifest("bad").parent.mkdir(parents=True)
+    layout.manifest("bad").write_text("{not json")
+    runs = {m: MotionRun(m, "ok", "f", {"manifest.json": m}) for m in ("bad", "good")}
+    job = CalibrateJob(layout, True, SessionOptions(3, 20, False), IKOptions(), "x", runs, None,
+                       logging.getLogger("test"))
+    groups = job.members()
+    assert [m.motion_id for m in groups["s02", "s1"]] == ["good"]

@@ -132,7 +132,7 @@ class CalibrateJob:
             digest = run.outputs.get("manifest.json")
             entry = known.get(motion_id)
             if entry is None or entry[0] != digest:
-                entry = [digest, _members_of(read_manifest(self.layout.manifest(motion_id)))]
+                entry = [digest, self._read_members(motion_id) if run.status == "ok" else []]
             found[motion_id] = entry
         write_atomic(state, json.dumps({"format": MEMBERS_FORMAT, "motions": found},
                                         separators=(",", ":"), sort_keys=True) + "\n")
@@ -140,6 +140,16 @@ class CalibrateJob:
             (subject, session, SessionMember(motion_id, height, mass, marker_set, static))
             for motion_id, (_, facts) in found.items()
             for subject, session, height, mass, marker_set, static in facts)
+
+    def _read_members(self, motion_id: str) -> list[list]:
+        """A motion's subjects as :func:`_members_of` gives them; none (logged) when its
+        manifest cannot be read: that motion is not calibrated on, the others are."""
+        try:
+            return _members_of(read_manifest(self.layout.manifest(motion_id)))
+        except (OSError, ValueError, MotionDBError) as exc:
+            self.log.error("motion %s: manifest unreadable, left out of the calibrations: %s",
+                           motion_id, exc)
+            return []
 
     def fingerprint(self, subject_id: str, sources: tuple[str, ...],
                     members: list[SessionMember]) -> str:
@@ -256,12 +266,16 @@ def calibration_tables(layout: Layout, sessions: Mapping[tuple[str, str], Sessio
     rows: dict[str, list] = {c.name: [] for c in tables.TABLES["calibrations"].columns}
     values: dict[str, list] = {c.name: [] for c in tables.TABLES["calibration_values"].columns}
     for (subject_id, session), run in sorted(sessions.items()):
-        doc = {}
+        doc, status, error = {}, run.status, run.error
         if run.status == "ok":
-            doc = json.loads(layout.calibration(subject_id, session).read_text(encoding="utf-8"))
+            try:
+                doc = json.loads(layout.calibration(subject_id, session).read_text(
+                    encoding="utf-8"))
+            except (OSError, ValueError) as exc:  # this session's row says so; the rest stand
+                status, error = "failed", f"calibration unreadable: {exc}"
         row = {
-            "subject_id": subject_id, "session": session, "status": run.status,
-            "error": run.error, "source": doc.get("source"),
+            "subject_id": subject_id, "session": session, "status": status,
+            "error": error, "source": doc.get("source"),
             "source_motions": ",".join(run.sources), "marker_set": doc.get("marker_set"),
             "frames": len(doc.get("frames", [])) if doc else None, "motions": len(run.motions),
             "error_before_m": doc.get("error_before_m"), "error_after_m": doc.get("error_after_m"),

@@ -13,7 +13,7 @@ from motiondb.db import tables
 from motiondb.db.catalog import build_tables
 from motiondb.files import write_atomic
 from motiondb.jobs.batches import read_records
-from motiondb.jobs.calibrate import calibration_tables, read_calibration_record
+from motiondb.jobs.calibrate import calibration_tables, read_calibration_records
 from motiondb.jobs.describe import read_descriptions
 from motiondb.jobs.tables import (
     read_known_rows,
@@ -35,8 +35,7 @@ built, failures, keys = build_tables(
     params.raw, layout.root, load_dataset_info(params.raw), runs,
     read_descriptions(inputs.descriptions), read_unreadable(inputs.part_records), fit_summary,
     load_tree(inputs.taxonomy), read_known_rows(layout))
-built |= calibration_tables(layout, {k: v for path in inputs.calibrations
-                                     for k, v in read_calibration_record(path).items()})
+built |= calibration_tables(layout, read_calibration_records(inputs.calibrations))
 for name, path in zip(FILE_TABLES, output.tables, strict=True):
     tables.write_table(path, built[name])
 write_known_keys(layout, keys)  # after the tables: a key never vouches for rows not written

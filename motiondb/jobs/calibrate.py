@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,6 +93,12 @@ def read_calibration_record(path: str | Path) -> dict[tuple[str, str], SessionRu
 
 
 MEMBERS_FORMAT = 2
+
+
+def read_calibration_records(paths: Iterable[str | Path]) -> dict[tuple[str, str], SessionRun]:
+    """The sessions of the calibrate records given (a rule's input: none when calibration is
+    off, else the one record)."""
+    return {key: run for path in paths for key, run in read_calibration_record(path).items()}
 
 
 def _members_of(manifest: Manifest) -> list[list]:

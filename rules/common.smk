@@ -6,8 +6,7 @@ from functools import cache
 
 from motiondb.body.model import DEFAULT_MODEL
 from motiondb.jobs.batches import batches, update_trigger
-from motiondb.jobs.describe import describe_trigger
-from motiondb.jobs.ingest import ingest_trigger
+from motiondb.jobs import describe as describe_job, ingest as ingest_job
 from motiondb.layout import DESCRIBE, FILE_TABLES, PARTITIONED, SITE_STAGES, STAGES, Layout
 from motiondb.options import from_config
 from motiondb.raw.loader import validate_dataset
@@ -103,17 +102,18 @@ def batch_motions(wildcards):
     return list(_batches()[wildcards.batch])
 
 
-def batch_trigger(stage, trigger):
+def batch_trigger(stage, job):
     """The trigger file of the job's batch of ``stage`` (an input function): what planning saw
-    of each motion's raw files (``trigger(RAW, motion, planned)``), written when that changed
+    of each motion's raw files (``job.trigger(RAW, motion, planned)``) and the formats the job
+    writes (``job.OUTPUT_FORMATS``), written when that changed
     (motiondb.jobs.batches.update_trigger). The job's raw files are not its declared inputs:
     Snakemake would match every one against every rule's outputs."""
 
     def inputs(wildcards):
         path = LAYOUT.batch_trigger(stage, wildcards.batch)
         try:
-            update_trigger(path, {m: trigger(RAW, m, _planned(m))
-                                  for m in batch_motions(wildcards)})
+            update_trigger(path, {m: job.trigger(RAW, m, _planned(m))
+                                  for m in batch_motions(wildcards)}, job.OUTPUT_FORMATS)
         except OSError as exc:
             raise unwritable(LAYOUT.root, exc) from None
         return str(path)

@@ -5,7 +5,7 @@
 
 rule describe:
     input:
-        raw=batch_trigger(DESCRIBE, describe_trigger),
+        raw=batch_trigger(DESCRIBE, describe_job),
         sample=sample_folder,
         schemas=SCHEMAS,
         taxonomy=TAXONOMY,

@@ -8,7 +8,7 @@
 
 rule ingest:
     input:
-        raw=batch_trigger("ingest", ingest_trigger),
+        raw=batch_trigger("ingest", ingest_job),
         sample=sample_folder,
         schemas=SCHEMAS,
         marker_sets=MARKER_SETS,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import re
 import shutil
@@ -19,6 +20,7 @@ from motiondb.files import sha256
 from motiondb.formats.mmm import read_mmm
 from motiondb.jobs.batches import batch_of
 from motiondb.layout import Layout
+from motiondb.manifest import MANIFEST_FORMAT
 from motiondb.options import defaults
 from motiondb.sample.writer import SUBJECTS
 from motiondb.taxonomy import DEFAULT_TREE_PATH
@@ -125,6 +127,24 @@ def test_editing_one_motion_reruns_only_that_motion(workflow_results: Path, tmp_
 
 
 BATCH_RULES = {"describe", "ingest", "reconstruct", "analysis", "video", "table_parts"}
+
+
+def test_results_of_another_output_format_are_made_again(workflow_results: Path,
+                                                          tmp_path: Path) -> None:
+    """Results that an older MotionDB wrote in another manifest format (its trigger files say
+    so) are ingested again, with every stage after it, instead of failing as unreadable."""
+    copy = tmp_path / "results"
+    shutil.copytree(workflow_results, copy, symlinks=True)
+    trigger = sorted((copy / "batches" / "triggers" / "ingest").glob("*.json"))[0]
+    doc = json.loads(trigger.read_text())
+    assert doc["formats"]["manifest"] == MANIFEST_FORMAT and doc["motions"]
+    doc["formats"]["manifest"] = MANIFEST_FORMAT - 1
+    trigger.write_text(json.dumps(doc))
+    jobs = _planned_jobs(copy)
+    assert {("ingest", f"batch={trigger.stem}"), ("reconstruct", f"batch={trigger.stem}"),
+            ("analysis", f"batch={trigger.stem}")} <= set(jobs)
+    assert not [job for job in jobs if job[1] and job[1] != f"batch={trigger.stem}"]
+    assert json.loads(trigger.read_text())["formats"]["manifest"] == MANIFEST_FORMAT
 
 
 @pytest.mark.parametrize("data_file, reruns", [

@@ -78,13 +78,17 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"cannot fingerprint {type(value).__name__}")
 
 
-def update_trigger(path: str | Path, entries: Mapping[str, Any]) -> bool:
+def update_trigger(path: str | Path, entries: Mapping[str, Any],
+                   formats: Mapping[str, int]) -> bool:
     """Write a batch's trigger file (motion id -> what planning saw of the raw files its job
-    reads, as JSON) when its content changed, so that its modification time tells the
-    workflow when the job must run again; whether it wrote. Written while planning, before
-    any job runs."""
+    reads, as JSON, with MotionDB's version and the ``formats`` of what the job writes) when
+    its content changed, so that its modification time tells the workflow when the job must
+    run again (results of another version or format are made again); whether it wrote.
+    Written while planning, before any job runs."""
     path = Path(path)
-    text = json.dumps(dict(sorted(entries.items())), indent=1) + "\n"
+    doc = {"motiondb": __version__, "formats": dict(sorted(formats.items())),
+           "motions": dict(sorted(entries.items()))}
+    text = json.dumps(doc, indent=1) + "\n"
     try:
         if path.read_text(encoding="utf-8") == text:
             return False

@@ -27,9 +27,10 @@ from motiondb.stage import public_message
 from motiondb.taxonomy import Tree
 
 RECORD_FORMAT = 1
+OUTPUT_FORMATS = {"descriptions": RECORD_FORMAT}  # its trigger's: another format is made again
 
 
-def describe_trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
+def trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
     """What the description of a motion reruns on (its entry in the batch's trigger file,
     motiondb.jobs.batches.update_trigger): size and modification time of its motion.yaml and
     of the subject files it names (their private values are checked for)."""

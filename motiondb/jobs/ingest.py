@@ -11,7 +11,7 @@ from pathlib import Path
 
 from motiondb.db import tables
 from motiondb.errors import DatasetError, InputError
-from motiondb.jobs.batches import BatchOutcome, fingerprint, run_batch, stamp
+from motiondb.jobs.batches import RECORD_FORMAT, BatchOutcome, fingerprint, run_batch, stamp
 from motiondb.layout import Layout, stage_tables
 from motiondb.manifest import MANIFEST_FORMAT, write_manifest
 from motiondb.raw import markersets
@@ -19,9 +19,11 @@ from motiondb.raw.folder import RawFolder
 from motiondb.raw.ingest import failed_ingest, ingest_motion
 from motiondb.raw.loader import load_object, load_subject
 from motiondb.raw.planning import PlannedInputs, planned_inputs
-from motiondb.stage import guarded, public_message
+from motiondb.stage import STATUS_FORMAT, guarded, public_message
 
 STAGE = "ingest"
+# what an ingest job writes, by format: results of another format are made again (its trigger)
+OUTPUT_FORMATS = {"record": RECORD_FORMAT, "manifest": MANIFEST_FORMAT, "status": STATUS_FORMAT}
 
 
 @cache
@@ -56,7 +58,7 @@ def ingest_files(root: str | Path, motion_id: str, spec: PlannedInputs) -> tuple
     return (root / "dataset.yaml", *raw_inputs(root, motion_id, spec)[1:])
 
 
-def ingest_trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
+def trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
     """What the ingestion of a motion reruns on (its entry in the batch's trigger file,
     motiondb.jobs.batches.update_trigger): what its motion.yaml says about the capture, and
     the stamps of its :func:`ingest_files` (named below ``root``), as its fingerprint has them."""

@@ -11,11 +11,19 @@ import pytest
 
 from motiondb.db import catalog
 from motiondb.db.catalog import MOTION_TABLES, build_tables, known_rows
+from motiondb.db.tables import write_table
 from motiondb.jobs.batches import read_records
 from motiondb.jobs.describe import read_descriptions
 from motiondb.layout import DESCRIBE, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
+
+
+def _parquet(table: pa.Table, folder: Path) -> bytes:
+    """The bytes of a table as the tables job writes it."""
+    path = folder / "table.parquet"
+    write_table(str(path), table)
+    return path.read_bytes()
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +42,8 @@ def inputs(workflow_results: Path) -> dict:
     }
 
 
-def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.MonkeyPatch,
+                                        tmp_path: Path) -> None:
     cold, failures, keys = build_tables(**inputs)
     edited = dict(inputs["descriptions"])
     edited["walk_fast"] = replace(edited["walk_fast"], comment="Edited comment.")
@@ -53,5 +62,6 @@ def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.Monkey
     monkeypatch.setattr(catalog, "_built_rows", original)
     fresh, _, _ = build_tables(**{**inputs, "descriptions": edited})
     assert all(warm[n].equals(fresh[n]) for n in fresh)
+    assert all(_parquet(warm[n], tmp_path) == _parquet(fresh[n], tmp_path) for n in fresh)
     comments = fresh["motions"].to_pandas().set_index("motion_id").comment
     assert comments["walk_fast"] == "Edited comment."

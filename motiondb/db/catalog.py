@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from motiondb.db import tables
 from motiondb.errors import InputError
@@ -228,20 +229,16 @@ MOTION_TABLES = METADATA_TABLES[METADATA_TABLES.index("motions"):]
 
 @dataclass(frozen=True)
 class KnownRows:
-    """What the last build made: each motion's key (:func:`motion_key`) and its rows of the
-    MOTION_TABLES (table -> rows)."""
+    """What the last build made: each motion's key (:func:`motion_key`) and its tables of the
+    MOTION_TABLES (table name -> table, rows in motion order)."""
 
     keys: Mapping[str, str] = field(default_factory=dict)
-    rows: Mapping[str, Mapping[str, list[dict]]] = field(default_factory=dict)
+    tables: Mapping[str, pa.Table] = field(default_factory=dict)
 
 
 def known_rows(keys: Mapping[str, str], built: Mapping[str, pa.Table]) -> KnownRows:
-    """The last build's rows by motion from its MOTION_TABLES ``built`` and its ``keys``."""
-    rows: dict[str, dict[str, list[dict]]] = {}
-    for name in MOTION_TABLES:
-        for row in built[name].to_pylist():
-            rows.setdefault(row["motion_id"], {}).setdefault(name, []).append(row)
-    return KnownRows(dict(keys), rows)
+    """The last build's MOTION_TABLES ``built`` with its ``keys``."""
+    return KnownRows(dict(keys), {name: built[name] for name in MOTION_TABLES})
 
 
 def motion_key(motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
@@ -275,8 +272,9 @@ def build_tables(
     read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
     motion whose manifest or statuses cannot be read back is that motion's failure; the others
     are unaffected. ``known``: the last build's rows, reused for each motion whose key is
-    unchanged (its files are not read again). Returns the tables, the failures and each motion's
-    key. Memory: the metadata rows of all motions, no frame data.
+    unchanged (its files are not read again; its rows are taken from the known tables as they
+    are). Returns the tables, the failures and each motion's key. Memory: the metadata rows of
+    all motions as Arrow tables (Python rows only of the motions built again), no frame data.
     """
     raw_root, layout = Path(raw_root), Layout(results_root)
     definitions = definition_files(raw_root)  # as the loader lists them
@@ -296,24 +294,36 @@ def build_tables(
     out = _metadata_tables(info, subjects, objects)
     known = known or KnownRows()
     collected: dict[str, list[dict]] = {}
-    keys = {}
+    keys, kept = {}, []
     for motion_id in sorted(runs[STAGES[0]]):
         description = descriptions.get(motion_id) or Description(
             motion_id, "failed", "no description was recorded: rerun the workflow")
         key = keys[motion_id] = motion_key(motion_id, runs, description,
                                            unreadable.get(motion_id))
-        if known.keys.get(motion_id) == key and motion_id in known.rows:
-            rows = {name: known.rows[motion_id].get(name, []) for name in MOTION_TABLES}
-        else:
-            rows = _built_rows(layout, motion_id, runs, description, unreadable)
-        for name, table_rows in rows.items():
+        if known.keys.get(motion_id) == key and set(MOTION_TABLES) <= set(known.tables):
+            kept.append(motion_id)
+            continue
+        for name, table_rows in _built_rows(layout, motion_id, runs, description,
+                                            unreadable).items():
             collected.setdefault(name, []).extend(table_rows)
-        failures += [{"motion_id": motion_id, "stage": r["stage"], "error": r["error"]}
-                     for r in rows["motion_stages"] if r["status"] == "failed"]
     for name in MOTION_TABLES:
-        out[name] = _rows(name, collected.get(name, []))
+        out[name] = _merged(known.tables.get(name), kept, _rows(name, collected.get(name, [])))
+    stages = out["motion_stages"].filter(pc.equal(out["motion_stages"]["status"], "failed"))
+    failures += [{"motion_id": r["motion_id"], "stage": r["stage"], "error": r["error"]}
+                 for r in stages.select(["motion_id", "stage", "error"]).to_pylist()]
     out["fit_quality"] = fit_quality(fit_summary, out["motion_tags"], tree)
     return out, failures, keys
+
+
+def _merged(known: pa.Table | None, kept: Sequence[str], built: pa.Table) -> pa.Table:
+    """The ``known`` rows of the ``kept`` motions with the rows ``built`` again, in motion
+    order (a stable sort: each motion's rows keep their order), as a cold build has them."""
+    if known is None or not kept:
+        return built
+    rows = known.filter(pc.is_in(known["motion_id"], pa.array(kept, pa.string())))
+    merged = pa.concat_tables([rows.cast(built.schema), built])
+    order = pc.sort_indices(merged["motion_id"])  # stable
+    return merged.take(order).combine_chunks()
 
 
 def _built_rows(layout: Layout, motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],

@@ -4,7 +4,10 @@
 # default profile) into OUT/local, compare every published file byte for byte (the DuckDB index
 # by motiondb.db.index.contents), print wall times and job counts, and stop the cluster.
 #
-#   bench/slurm.sh [OUT]       (default tmp/slurm; VENV=.venv names the virtualenv)
+#   bench/slurm.sh [OUT [KEY=VALUE...]]   (default tmp/slurm; VENV=.venv names the virtualenv)
+#
+# KEY=VALUE: more workflow config for both runs, as Snakemake's --config takes it (nested values
+# are merged), e.g. bench/slurm.sh tmp/slurm-calibrated 'ik={calibrate: true}'.
 #
 # Needs root (it runs munged, slurmctld and slurmd) and Debian's SLURM and MUNGE, which it does
 # not install: `apt-get install -y slurm-wlm munge`, as root. The daemons' key, state, logs and
@@ -22,6 +25,7 @@ VENV=${VENV:-.venv}
 SNAKEMAKE=$VENV/bin/snakemake
 [[ -x $SNAKEMAKE ]] || die "$SNAKEMAKE not found: make setup (or VENV=path/to/venv)"
 OUT=$(realpath -m "${1:-tmp/slurm}")
+CONFIG=("${@:2}")
 RUN=$OUT/cluster
 CONF=/etc/slurm/slurm.conf
 pgrep -x slurmctld >/dev/null && die "a slurmctld is already running on this machine"
@@ -93,7 +97,8 @@ run() {  # name, snakemake options...
     local name=$1 start
     shift
     start=$(date +%s%N)
-    "$SNAKEMAKE" "$@" --config results="$OUT/$name" -- all release >"$OUT/$name.log" 2>&1 \
+    "$SNAKEMAKE" "$@" --config results="$OUT/$name" "${CONFIG[@]}" -- all release \
+        >"$OUT/$name.log" 2>&1 \
         || die "the $name run failed: see $OUT/$name.log"
     echo "$name $(( ($(date +%s%N) - start) / 1000000 ))" >>"$OUT/times"
 }

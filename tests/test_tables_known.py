@@ -10,10 +10,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from motiondb.db import catalog
-from motiondb.db.catalog import MOTION_TABLES, build_tables, known_rows
+from motiondb.db.catalog import MOTION_TABLES, KnownRows, build_tables, known_rows
 from motiondb.db.tables import write_table
 from motiondb.jobs.batches import read_records
 from motiondb.jobs.describe import read_descriptions
+from motiondb.jobs.tables import read_known_rows
 from motiondb.layout import DESCRIBE, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
@@ -65,3 +66,24 @@ def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.Monkey
     assert all(_parquet(warm[n], tmp_path) == _parquet(fresh[n], tmp_path) for n in fresh)
     comments = fresh["motions"].to_pandas().set_index("motion_id").comment
     assert comments["walk_fast"] == "Edited comment."
+
+
+def test_known_rows_of_other_columns_or_unreadable_are_not_used(workflow_results: Path,
+                                                              tmp_path: Path) -> None:
+    """The tables job reads the last build's rows back only when they have today's columns:
+    tables of an older MotionDB (or a garbled state) make every motion's rows again."""
+    results = tmp_path / "results"
+    (results / "tables").mkdir(parents=True)
+    layout, source = Layout(results), Layout(workflow_results)
+    for name in MOTION_TABLES:
+        layout.table(name).write_bytes(source.table(name).read_bytes())
+    layout.tables_state.parent.mkdir(parents=True, exist_ok=True)
+    layout.tables_state.write_bytes(source.tables_state.read_bytes())
+    known = read_known_rows(layout)
+    assert set(known.tables) == set(MOTION_TABLES) and len(known.keys) == 14
+    motions = pq.read_table(layout.table("motions"))
+    pq.write_table(motions.drop_columns(["comment"]), layout.table("motions"))
+    assert read_known_rows(layout) == KnownRows()
+    layout.table("motions").write_bytes(source.table("motions").read_bytes())
+    layout.tables_state.write_text("{garbled")
+    assert read_known_rows(layout) == KnownRows()

@@ -122,12 +122,16 @@ KNOWN_FORMAT = 1
 
 def read_known_rows(layout: Layout) -> KnownRows:
     """What the last tables job made (motiondb.db.catalog.KnownRows): its keys and its tables
-    of motion rows; nothing when either is missing or unreadable (every motion is read)."""
+    of motion rows; nothing when either is missing, unreadable or of other columns (every
+    motion is read)."""
     try:
         doc = json.loads(layout.tables_state.read_text(encoding="utf-8"))
         if doc.get("format") != KNOWN_FORMAT:
             return KnownRows()
         built = {name: pq.read_table(layout.table(name)) for name in MOTION_TABLES}
+        if any(not table.schema.equals(tables.TABLES[name].schema, check_metadata=False)
+               for name, table in built.items()):
+            return KnownRows()  # made by a MotionDB whose tables had other columns
         return known_rows(doc["motions"], built)
     except (OSError, ValueError, KeyError, TypeError, pa.ArrowException):
         return KnownRows()

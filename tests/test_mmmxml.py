@@ -281,7 +281,7 @@ def test_naive_unit_conversion_would_not_be_exact() -> None:
     values = rng.uniform(-2.0, 2.0, 2000)
     naive = np.array([float(repr(v * 1000.0)) * 1e-3 for v in values.tolist()])
     assert (naive != values).sum() > 10
-    exact = np.array([mmm._mm_to_m(mmm._format_mm(v)) for v in values.tolist()])
+    exact = np.array([mmm._mm_to_m(mmm.format_mm(v)) for v in values.tolist()])
     np.testing.assert_array_equal(exact, values)
 
 
@@ -300,7 +300,7 @@ def test_millimetres_are_the_exact_decimal_shift() -> None:
             expected = "-0" if mm.is_signed() else "0"
         else:
             expected = format(mm, "f" if -7 <= mm.adjusted() <= 21 else "e")
-        assert mmm._format_mm(value) == expected, value
+        assert mmm.format_mm(value) == expected, value
 
 
 def test_round_trip_synthetic_mmm2(tmp_path: Path) -> None:

@@ -128,13 +128,11 @@ def build(body: BodyModel, markers: MarkerSet | None = None) -> Kinematics:
     marker_names: list[str] = []
     marker_frames: list[int] = []
     for marker in markers.markers if markers else ():
-        segment = body.segment(marker.segment)
-        offset = np.array(marker.offset) * segment.marker_scale
         frame = pin.Frame(
             marker.name,
-            last_joint[segment.name],
-            segment_frames[segment.name],
-            pin.SE3(np.eye(3), offset),
+            last_joint[marker.segment],
+            segment_frames[marker.segment],
+            pin.SE3(np.eye(3), body.marker_offset(marker)),
             pin.FrameType.OP_FRAME,
         )
         marker_frames.append(model.addFrame(frame))

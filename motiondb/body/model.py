@@ -145,6 +145,11 @@ class BodyModel:
                 return s
         raise KeyError(name)
 
+    def marker_offset(self, marker: Marker) -> np.ndarray:
+        """A marker's position (m) in its segment's frame: its offset (a fraction of body
+        height) times the segment's ``marker_scale``."""
+        return np.asarray(marker.offset, dtype=float) * self.segment(marker.segment).marker_scale
+
     def joint_set(self, name: str) -> tuple[str, ...]:
         """Joint names of the named active joint set."""
         try:

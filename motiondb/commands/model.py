@@ -10,14 +10,16 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from motiondb.body.model import BodyModel
 
-FORMATS = ("osim", "urdf")
+FORMATS = ("mmm", "osim", "urdf")
+"""Export formats: MMM (Simox robot XML, the MMMTools model format), OpenSim, URDF."""
 
 
 def register(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of `model info` and `model export`."""
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     info = actions.add_parser("info", help="DoF, segments, markers, mass and segment table")
-    export = actions.add_parser("export", help="write the scaled model as URDF or OpenSim .osim")
+    export = actions.add_parser(
+        "export", help="write the scaled model as MMM (Simox XML), OpenSim .osim or URDF")
     for p in (info, export):
         p.add_argument("--height", type=float, default=1.0, help="body height in m (default 1)")
         p.add_argument("--mass", type=float, default=1.0, help="body mass in kg (default 1)")
@@ -96,6 +98,7 @@ def _export(args: argparse.Namespace) -> int:
     from motiondb.errors import ModelError
     from motiondb.files import write_atomic
     from motiondb.formats.osim import to_osim
+    from motiondb.formats.simox import to_simox
     from motiondb.formats.urdf import to_urdf
 
     body = scale(load_model(), args.height, args.mass)
@@ -105,7 +108,7 @@ def _export(args: argparse.Namespace) -> int:
             f"unknown marker set {args.marker_set!r}; known: {', '.join(sorted(sets))}"
         )
     markers = sets[args.marker_set]
-    exporter = {"osim": to_osim, "urdf": to_urdf}[args.format]
+    exporter = {"mmm": to_simox, "osim": to_osim, "urdf": to_urdf}[args.format]
     write_atomic(args.out, exporter(body, markers))
     print(
         f"wrote {args.out} ({args.format}, {body.dof} DoF, {len(markers.markers)} markers, "

@@ -60,7 +60,8 @@ import numpy as np
 from motiondb.errors import InputError
 from motiondb.files import write_atomic
 
-_JOINT_SUFFIX = "_joint"
+JOINT_SUFFIX = "_joint"
+"""The suffix of MMM's joint names (``BPx_joint``), which MotionDB's names lack (``BPx``)."""
 _SENSOR_VERSION = "1.0"
 _XML_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
 _XML_INVALID = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
@@ -295,13 +296,13 @@ class _Invalid(Exception):
 # --------------------------------------------------------------------------- numbers
 
 
-def _format(value: float) -> str:
+def format_number(value: float) -> str:
     """Shortest decimal that reads back as the same float64, ``0`` rather than ``0.0``."""
     text = repr(float(value))
     return text[:-2] if text.endswith(".0") else text
 
 
-def _format_mm(value_m: float) -> str:
+def format_mm(value_m: float) -> str:
     """Millimetres whose exact decimal / 1000 rounds to ``value_m``: the shortest decimal of
     ``value_m`` with its point moved three places (as text; exponent forms through Decimal)."""
     text = repr(float(value_m))
@@ -322,11 +323,11 @@ def _format_mm(value_m: float) -> str:
 
 
 def _row(values: np.ndarray) -> str:
-    return " ".join(_format(v) for v in values.tolist())
+    return " ".join(format_number(v) for v in values.tolist())
 
 
 def _row_mm(values_m: np.ndarray) -> str:
-    return " ".join(_format_mm(v) for v in values_m.tolist())
+    return " ".join(format_mm(v) for v in values_m.tolist())
 
 
 def _mm_to_m(token: str) -> float:
@@ -363,7 +364,7 @@ def _timestep(value: str | None, path: Path, where: str) -> float:
 
 
 def _joint(name: str) -> str:
-    return name.removesuffix(_JOINT_SUFFIX)
+    return name.removesuffix(JOINT_SUFFIX)
 
 
 def _processor(owner: ET.Element | None, path: Path) -> tuple[dict[str, float], str]:
@@ -838,7 +839,7 @@ def _processor_lines(m: MMMMotion, indent: int) -> list[str]:
     kind = f' type="{_attr(m.processor_type)}"' if m.processor_type else ""
     return [
         f"{tabs}<ModelProcessorConfig{kind}>",
-        *(_element(indent + 1, key, _format(value)) for key, value in entries.items()),
+        *(_element(indent + 1, key, format_number(value)) for key, value in entries.items()),
         f"{tabs}</ModelProcessorConfig>",
     ]
 
@@ -861,7 +862,7 @@ def _sensor(
 
 
 def _measurement(time_s: float, children: list[str]) -> list[str]:
-    head = f'\t\t\t\t\t<Measurement timestep="{_format(time_s)}"'
+    head = f'\t\t\t\t\t<Measurement timestep="{format_number(time_s)}"'
     if not children:
         return [head + "/>"]
     return [head + ">", *children, "\t\t\t\t\t</Measurement>"]
@@ -899,7 +900,7 @@ def _motion_lines_v2(m: MMMMotion) -> list[str]:
     for size in groups:
         stop = start + size
         configuration = [
-            f'\t\t\t\t\t<Joint name="{_attr(name + _JOINT_SUFFIX)}"/>'
+            f'\t\t\t\t\t<Joint name="{_attr(name + JOINT_SUFFIX)}"/>'
             for name in m.joint_names[start:stop]
         ]
         data = []
@@ -953,7 +954,7 @@ def _motion_lines_legacy(m: MMMMotion) -> list[str]:
     if m.joint_names:
         lines += [
             "\t\t<JointOrder>",
-            *(f'\t\t\t<Joint name="{_attr(j + _JOINT_SUFFIX)}"/>' for j in m.joint_names),
+            *(f'\t\t\t<Joint name="{_attr(j + JOINT_SUFFIX)}"/>' for j in m.joint_names),
             "\t\t</JointOrder>",
         ]
     else:
@@ -977,7 +978,7 @@ def _motion_lines_legacy(m: MMMMotion) -> list[str]:
     for i in range(n):
         frames += [
             "\t\t\t<MotionFrame>",
-            _element(4, "Timestep", _format(m.pose_times_s[i])),
+            _element(4, "Timestep", format_number(m.pose_times_s[i])),
             *optional("AngularMomentum", m.angular_momentum, i),
             *optional("CoM", m.com_m, i, mm=True),
             _element(4, "RootPosition", _row_mm(m.root_position_m[i])),

@@ -151,10 +151,9 @@ def to_osim(body: BodyModel, markers: MarkerSet | None = None) -> str:
 
     marker_set = ET.SubElement(ET.SubElement(model, "MarkerSet", name="markerset"), "objects")
     for marker in markers.markers if markers else ():
-        segment = body.segment(marker.segment)
         element = ET.SubElement(marker_set, "Marker", name=marker.name)
         _text(element, "socket_parent_frame", f"/bodyset/{marker.segment}")
-        _text(element, "location", _num(np.array(marker.offset) * segment.marker_scale))
+        _text(element, "location", _num(body.marker_offset(marker)))
         _text(element, "fixed", "false")
     ET.indent(document)
     return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(document, "unicode") + "\n"

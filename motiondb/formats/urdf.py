@@ -119,15 +119,14 @@ def to_urdf(body: BodyModel, markers: MarkerSet | None = None) -> str:
             parent, xyz, rotation = child, (0, 0, 0), None
 
     for marker in markers.markers if markers else ():
-        segment = body.segment(marker.segment)
         _link(robot, f"marker_{marker.name}")
         _joint(
             robot,
             f"marker_{marker.name}_joint",
             "fixed",
-            segment.name,
+            marker.segment,
             f"marker_{marker.name}",
-            np.array(marker.offset) * segment.marker_scale,
+            body.marker_offset(marker),
         )
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"

@@ -711,7 +711,7 @@ def calibrate(
     cal_body, cal_markers = calibrated_model(body, markers, segment_scales, changes)
     shifts = {}
     for i, m in enumerate(markers.markers):
-        before = np.asarray(m.offset) * body.segment(m.segment).marker_scale
+        before = body.marker_offset(m)
         after = problem.local(y)[i]
         shifts[m.name] = tuple(float(v) for v in after - before)
 

@@ -16,7 +16,7 @@ once. A results folder holds::
     batches/describe/<batch>.json    a batch's descriptions (tags, comment; motiondb.jobs.describe)
     batches/triggers/<stage>/<batch>.json  what planning saw of the raw files a batch job reads
     calibrations/<subject>/<session>.json  a subject's calibration of one capture session
-    calibrations/<subject>/<session>.urdf, .osim  its calibrated model
+    calibrations/<subject>/<session>.urdf, .osim, .xml  its calibrated model (URDF, OpenSim, MMM)
     calibrations/record.json         the calibrate job's record (each session's status, sources)
     calibrations/state.json, members.json  the last record and the manifests' subjects (local)
     tables/<table>.parquet           the dataset tables made from metadata (METADATA_TABLES, ...)
@@ -209,7 +209,7 @@ class Layout:
 
     def calibration(self, subject_id: str, session: str, suffix: str = ".json") -> Path:
         """A subject's calibration of one session (``.json``) or its model (``.urdf``,
-        ``.osim``)."""
+        ``.osim``, ``.xml``: MMM)."""
         return self.calibrations / subject_id / f"{session}{suffix}"
 
     @property
@@ -245,7 +245,8 @@ class Layout:
         return self.root / "index" / "motiondb.duckdb"
 
     def model(self, name: str) -> Path:
-        """A reference model export (``mmm_report.json``, ``mmm.urdf``, ``mmm.osim``)."""
+        """A reference model export (``mmm_report.json``, ``mmm.urdf``, ``mmm.osim``,
+        ``mmm.xml``)."""
         return self.root / "model" / name
 
     @property

@@ -153,7 +153,7 @@ def metadata_files(wildcards):
 def all_outputs(wildcards):
     """Every final output of the workflow."""
     return [
-        *[LAYOUT.model(name) for name in ("mmm_report.json", "mmm.urdf", "mmm.osim")],
+        *[LAYOUT.model(name) for name in ("mmm_report.json", "mmm.urdf", "mmm.osim", "mmm.xml")],
         *table_files(wildcards),
         LAYOUT.report("run.json"),
         LAYOUT.index,

@@ -9,6 +9,7 @@ rule model_exports:
         report=LAYOUT.model("mmm_report.json"),
         urdf=LAYOUT.model("mmm.urdf"),
         osim=LAYOUT.model("mmm.osim"),
+        mmm=LAYOUT.model("mmm.xml"),
     params:
         options=OPTIONS.model,
     log:

@@ -1,4 +1,4 @@
-"""Snakemake entry point: model report, URDF and OpenSim exports of the scaled MMM model."""
+"""Snakemake entry point: model report, URDF, OpenSim and MMM exports of the scaled MMM model."""
 
 import json
 
@@ -8,6 +8,7 @@ from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.commands.model import model_report
 from motiondb.files import write_atomic
 from motiondb.formats.osim import to_osim
+from motiondb.formats.simox import to_simox
 from motiondb.formats.urdf import to_urdf
 
 log = configure_logging(snakemake)  # noqa: F821
@@ -18,5 +19,6 @@ out = snakemake.output  # noqa: F821
 write_atomic(out.report, json.dumps(model_report(body), indent=2) + "\n")
 write_atomic(out.urdf, to_urdf(body, markers))
 write_atomic(out.osim, to_osim(body, markers))
+write_atomic(out.mmm, to_simox(body, markers))
 log.info("model %s: %d DoF, %d markers, height %.2f m", body.name, body.dof,
          len(markers.markers), body.height)

@@ -231,7 +231,7 @@ def test_the_subject_page_links_its_calibrated_models(calibrated: tuple[Path, Pa
     assert SAMPLE_DATE in section and STATIC_SESSION in section
     assert "static trial of calib_reach_05" in section
     links = re.findall(r'href="\.\./(files/derived/calibrations/[^"]+)"', section)
-    assert len(links) == 4  # URDF and OpenSim model of each session
+    assert len(links) == 6  # URDF, OpenSim and MMM model of each session
     for link in links:
         copy = results / "site" / link
         original = results / link.removeprefix("files/derived/")

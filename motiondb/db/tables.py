@@ -430,6 +430,7 @@ TABLES = {
                 _c("error_after_m", _F, "the same with the calibrated model (in-sample), m"),
                 _c("model_urdf", _S, "the calibrated model, URDF (public path)"),
                 _c("model_osim", _S, "the calibrated model, OpenSim (public path)"),
+                _c("model_mmm", _S, "the calibrated model, MMM (Simox XML; public path)"),
             ),
         ),
         Table(

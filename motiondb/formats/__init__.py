@@ -1,1 +1,1 @@
-"""File formats MotionDB reads and writes: C3D, MMM XML, URDF, OpenSim."""
+"""File formats MotionDB reads and writes: C3D, MMM XML (motions and models), URDF, OpenSim."""

@@ -11,8 +11,9 @@ recorded as failed, and its motions are fitted on the height-scaled model. With 
 switched off the record lists no session.
 
 Outputs per session: ``calibrations/<subject>/<session>.json`` (the document) and the
-calibrated model as ``.urdf`` and ``.osim``; the job's record (``calibrations/record.json``)
-gives each session's status, fingerprint, sources, motions and the SHA-256 of its files.
+calibrated model as ``.urdf``, ``.osim`` and ``.xml`` (MMM, :mod:`motiondb.formats.simox`); the
+job's record (``calibrations/record.json``) gives each session's status, fingerprint, sources,
+motions and the SHA-256 of its files.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from motiondb.db import tables
 from motiondb.errors import MotionDBError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.osim import to_osim
+from motiondb.formats.simox import to_simox
 from motiondb.formats.urdf import to_urdf
 from motiondb.jobs.batches import MotionRun, fingerprint, public_roots
 from motiondb.layout import Layout
@@ -53,7 +55,7 @@ from motiondb.stage import guarded
 
 STAGE = "calibrate"
 RECORD_FORMAT = 1
-SUFFIXES = (".json", ".urdf", ".osim")
+SUFFIXES = (".json", ".urdf", ".osim", ".xml")
 """The files of a session's calibration: its document and the calibrated model."""
 
 
@@ -201,7 +203,7 @@ class CalibrateJob:
         doc = calibration_document(subject_id, session, first, cal, sources, refs,
                                    len(members), "static" if static else "motions")
         texts = {".json": document_text(doc), ".urdf": to_urdf(cal.body, cal.markers),
-                 ".osim": to_osim(cal.body, cal.markers)}
+                 ".osim": to_osim(cal.body, cal.markers), ".xml": to_simox(cal.body, cal.markers)}
         for suffix, text in texts.items():
             write_atomic(layout.calibration(subject_id, session, suffix), text)
         return {suffix: sha256(layout.calibration(subject_id, session, suffix))
@@ -288,6 +290,8 @@ def calibration_tables(layout: Layout, sessions: Mapping[tuple[str, str], Sessio
             "model_urdf": layout.public(layout.calibration(subject_id, session, ".urdf"))
             if doc else None,
             "model_osim": layout.public(layout.calibration(subject_id, session, ".osim"))
+            if doc else None,
+            "model_mmm": layout.public(layout.calibration(subject_id, session, ".xml"))
             if doc else None,
         }
         for name, value in row.items():

@@ -732,7 +732,8 @@ def build_site(
     calibrations: dict[str, list[dict]] = {}
     for row in sorted(catalog.table("calibrations"), key=lambda r: r["session"]):
         models = {}
-        for kind in ("model_urdf", "model_osim"):  # derived/calibrations/<subject>/<session>.*
+        # derived/calibrations/<subject>/<session>.urdf, .osim, .xml
+        for kind in ("model_urdf", "model_osim", "model_mmm"):
             if row[kind] and (source := layout.local(row[kind])).is_file():
                 writer.copy(f"files/{row[kind]}", source)
                 models[kind] = f"files/{row[kind]}"

@@ -47,7 +47,8 @@ MIN_DIGITS = 5
 MAX_NEEDLE = 200  # longer private texts are searched by their first 200 characters
 _CHUNK = 1 << 20
 TEXT_SUFFIXES = frozenset({".html", ".js", ".json", ".css", ".csv", ".txt", ".md", ".yaml", ".yml",
-                           ".xml", ".sql", ".cff", ".svg", ".trc", ".mot", ".sto", ""})
+                           ".xml", ".urdf", ".osim", ".sql", ".cff", ".svg", ".trc", ".mot", ".sto",
+                           ""})
 _PHONE = re.compile(r"^[+()\d\s./-]+$")
 
 

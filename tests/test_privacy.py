@@ -78,6 +78,15 @@ def test_binary_files_are_searched_in_utf8_and_latin1(gate: Gate) -> None:
     assert latin.check_bytes("m1.c3d", b"JOURNAL " + "Jürgen Weiß".encode("latin-1"))
 
 
+@pytest.mark.parametrize("suffix", [".urdf", ".osim", ".xml", ".json"])
+def test_model_exports_are_read_as_text(gate: Gate, suffix: str) -> None:
+    """Calibrated models (URDF, OpenSim, MMM XML) and documents: every letter case is found."""
+    data = '<robot name="łukasz ÖZTÜRK-élan"/>'.encode()
+    (finding,) = gate.check_bytes(f"calibrations/s07/day-1{suffix}", data)
+    assert finding.what == "contains subject s07's private.name"
+    assert gate.check_bytes("m1.c3d", data) == []  # binary: only the usual letter cases
+
+
 def test_parquet_cells_are_named_by_table_column_row_and_key(gate: Gate, tmp_path: Path) -> None:
     objects = to_arrow("objects", {
         "object_id": ["cup", "bowl"], "label": ["Cup", "bowl of Łukasz Öztürk-Élan"],

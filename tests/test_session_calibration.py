@@ -5,11 +5,14 @@ truth, real KIT markers the held-out check."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import shutil
 import subprocess
 import sys
+import tarfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +22,10 @@ from conftest import project_files
 
 from motiondb.body.model import load_marker_sets, load_model, scale
 from motiondb.formats.mmm import read_mmm
-from motiondb.jobs.calibrate import read_calibration_record
+from motiondb.jobs.calibrate import SUFFIXES, read_calibration_record
 from motiondb.layout import Layout
 from motiondb.manifest import read_manifest
+from motiondb.privacy import PrivacyError, load_gate
 from motiondb.recon.ik import IKOptions
 from motiondb.recon.reconstruct import fit_subject, marker_matrix
 from motiondb.recon.session import (
@@ -33,6 +37,7 @@ from motiondb.recon.session import (
     read_calibration,
     session_groups,
 )
+from motiondb.release.archive import build_release, bytes_member, check_private, plan_release
 from motiondb.resources import PROJECT_ROOT
 from motiondb.sample.writer import SAMPLE_DATE, STATIC_SESSION, write_calibration_sample
 
@@ -257,3 +262,47 @@ def test_an_unreadable_manifest_leaves_only_its_motion_out(tmp_path: Path) -> No
                        logging.getLogger("test"))
     groups = job.members()
     assert [m.motion_id for m in groups["s02", "s1"]] == ["good"]
+
+
+def test_the_release_ships_every_calibration(calibrated: tuple[Path, Path],
+                                             tmp_path: Path) -> None:
+    """The metadata archive holds each session's calibration document and calibrated models
+    byte for byte, listed in its manifest with the checksums the calibrate job recorded, at the
+    calibrations table's paths; the privacy gate reads them."""
+    raw, results = calibrated
+    layout = Layout(results)
+    out = tmp_path / "release"
+    index = build_release(results, raw, out, part_max_mb=2000, date="2026-12-01")
+    (metadata,) = [a for a in index["archives"] if a["kind"] == "metadata"]
+    record = read_calibration_record(layout.calibration_record)
+    assert set(record) == {("s02", SAMPLE_DATE), ("s02", STATIC_SESSION)}
+    with tarfile.open(out / metadata["file"]) as tar:
+        root = index["root"]
+        listing = json.loads(tar.extractfile(f"{root}/manifests/metadata.json").read())
+        listed = {f["path"]: f for f in listing["files"]}
+        shipped = {}
+        for (subject_id, session), run in record.items():
+            for suffix in SUFFIXES:
+                path = f"calibrations/{subject_id}/{session}{suffix}"
+                data = tar.extractfile(f"{root}/{path}").read()
+                assert data == layout.calibration(subject_id, session, suffix).read_bytes()
+                digest = hashlib.sha256(data).hexdigest()
+                assert listed[path] == {"path": path, "bytes": len(data), "sha256": digest}
+                assert run.outputs[suffix] == digest
+                shipped[path] = data
+    assert {p for p in listed if p.startswith("calibrations/")} == set(shipped)
+    for row in pq.read_table(layout.table("calibrations")).to_pylist():
+        for kind in ("model_urdf", "model_osim", "model_mmm"):
+            assert row[kind].removeprefix("derived/") in shipped
+    gate = load_gate(raw / "subjects")  # no subject's private value (build_release checked)
+    assert all(gate.check_bytes(path, data) == [] for path, data in shipped.items())
+    release = plan_release(results, raw, part_max_mb=2000, date="2026-12-01")
+    archive = release.archives[0]
+    for suffix in (".json", ".urdf"):  # a private value planted in a calibration file is found
+        path = f"calibrations/s02/{SAMPLE_DATE}{suffix}"
+        members = tuple(bytes_member(path, shipped[path] + b"BOB EXAMPLE") if m.path == path
+                        else m for m in archive.members)
+        leaky = replace(release, archives=(replace(archive, members=members),))
+        with pytest.raises(PrivacyError, match=re.escape(f"{path}: contains subject s02's "
+                                                         "private.name")):
+            check_private(leaky, gate)

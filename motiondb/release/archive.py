@@ -8,7 +8,11 @@ This layout is a stable interface (the website's downloads page loads ``release.
                              views.sql, taxonomy/, tables/<table>.parquet and the parts
                              tables/<table>/<batch>.parquet, model/mmm.urdf (the
                              MMM model at 1 m, 1 kg, named by every motion.xml), objects/<id>.urdf
-                             and their meshes, manifests/metadata.json
+                             and their meshes, calibrations/<subject>/<session>.json, .urdf, .osim,
+                             .xml (with ik.calibrate: each subject's calibration of a capture
+                             session and its calibrated model as URDF, OpenSim and MMM; the
+                             calibrations table's files, its ``derived/`` paths without
+                             ``derived/``), manifests/metadata.json
     <stem>-data-<NN>.tar.gz  whole motions, in motion-id order: motions/<id>/motion.xml (MMM XML),
                              motions/<id>/video/<name>.mp4 (anonymised videos, where made; they
                              replace the public raw videos), raw/motions/<id>/<file> (public raw
@@ -65,6 +69,7 @@ from motiondb.db.tables import TABLES
 from motiondb.errors import InputError
 from motiondb.files import sha256, write_atomic
 from motiondb.formats.urdf import object_urdf, to_urdf
+from motiondb.jobs.calibrate import SUFFIXES, read_calibration_record
 from motiondb.jsdata import as_script
 from motiondb.layout import PARTITIONED, RAW_PREFIX, Layout, raw_path, video_name
 from motiondb.privacy import Gate, load_gate, require_clean
@@ -336,6 +341,28 @@ def model_members(results: Path, raw: Path) -> list[Member]:
     return members
 
 
+def calibration_members(results: Path) -> list[Member]:
+    """The files of every session calibration the ``calibrations`` table lists as ok: its
+    document and calibrated models (:data:`motiondb.jobs.calibrate.SUFFIXES`), at their path
+    below the results; each must still be the file the calibrate job recorded."""
+    layout = Layout(results)
+    rows = [r for r in _read_table(results, "calibrations").to_pylist() if r["status"] == "ok"]
+    recorded = read_calibration_record(layout.calibration_record) if rows else {}
+    members = []
+    for row in sorted(rows, key=lambda r: (r["subject_id"], r["session"])):
+        run = recorded.get((row["subject_id"], row["session"]))
+        for suffix in SUFFIXES:
+            source = layout.calibration(row["subject_id"], row["session"], suffix)
+            if not source.is_file():
+                raise InputError(source, "missing: rerun the workflow")
+            member = file_member(source.relative_to(results).as_posix(), source)
+            if run is None or run.outputs.get(suffix) != member.sha256:
+                raise InputError(source, "changed since the calibrate job wrote it; rerun the "
+                                 "workflow")
+            members.append(member)
+    return members
+
+
 def taxonomy_members(folder: Path = TAXONOMY_DIR) -> list[Member]:
     """The motion description tree and its documentation."""
     return [file_member(f"taxonomy/{p.name}", p) for p in sorted(folder.iterdir()) if p.is_file()]
@@ -375,6 +402,7 @@ def plan_release(
     metadata_file = f"{stem}-metadata.tar.gz"
     fixed = [m for _, members in tables for m in members]
     fixed += taxonomy_members(taxonomy) + model_members(results, raw)
+    fixed += calibration_members(results)
     count = len(fixed) + len(generated) + 1
     generated["README.md"] = docs.readme(
         info, day, stem, published, docs.ArchiveSummary(metadata_file, count), summaries

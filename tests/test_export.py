@@ -1,4 +1,5 @@
-"""URDF and OpenSim exports reproduce the model's kinematics exactly."""
+"""URDF and OpenSim exports reproduce the model's kinematics exactly (the MMM export:
+tests/test_simox_export.py)."""
 
 from __future__ import annotations
 
@@ -84,3 +85,5 @@ def test_model_cli_and_workflow_exports(workflow_results: Path) -> None:
     model = pin.buildModelFromUrdf(str(workflow_results / "model" / "mmm.urdf"))
     assert model.nq == 104
     assert json.loads((workflow_results / "model" / "mmm_report.json").read_text())["dof"] == 104
+    mmm = ET.parse(workflow_results / "model" / "mmm.xml").getroot()  # tests/test_simox_export.py
+    assert len(mmm.findall("RobotNode/Joint")) == 98 and mmm.get("RootNode") == "pelvis"

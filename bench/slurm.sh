@@ -132,7 +132,7 @@ skip = {"logs", "benchmarks", ".motiondb.lock"}
 # The incremental builds' own state names local paths and times: not compared.
 state = Layout(".")
 local_state = {Path(p) for p in (state.privacy_state, state.planning_state, state.tables_state,
-                                 state_path(state.site))}
+                                 state.calibration_members, state_path(state.site))}
 
 
 def reuse_record(path: Path) -> object:
@@ -145,6 +145,20 @@ def reuse_record(path: Path) -> object:
         return [strip(v) for v in value] if isinstance(value, list) else value
     return strip(json.loads(path.read_text()))
 
+
+
+def trigger(path: Path) -> object:
+    """A trigger file without the raw files' modification times (their sizes kept)."""
+    def strip(value: object) -> object:
+        if isinstance(value, dict):
+            return {k: strip(v) for k, v in value.items()}
+        if isinstance(value, list):
+            stamp = value[1] if len(value) == 2 and isinstance(value[0], str) else None
+            if isinstance(stamp, list) and all(isinstance(v, int) for v in stamp):
+                return [value[0], stamp[:1]]  # [path, [size, mtime]]
+            return [strip(v) for v in value]
+        return value
+    return strip(json.loads(path.read_text()))
 
 
 local, slurm = out / "local", out / "slurm"
@@ -161,6 +175,8 @@ for f in files:
         same = contents(a) == contents(b)
     elif f.name == "manifest.json":  # internal: names the raw files, in <results>/sample here
         same = a.read_text().replace(str(local), "") == b.read_text().replace(str(slurm), "")
+    elif f.parts[:2] == ("batches", "triggers"):
+        same = trigger(a) == trigger(b)
     elif f.suffix == ".key" or (f.parts[0] == "batches" and f.suffix == ".json"):
         same = reuse_record(a) == reuse_record(b)
     else:
@@ -168,8 +184,9 @@ for f in files:
     if not same:
         differ.append(f)
 print(f"compared {len(files)} files (index by contents, manifests but for the results folder "
-      "they name, batch records and key files but for fingerprints and manifest checksums; "
-      "logs, benchmarks and the incremental builds' state left out): "
+      "they name, batch records and key files but for fingerprints and manifest checksums, "
+      "trigger files but for the raw files' modification times; logs, benchmarks and the "
+      "incremental builds' state left out): "
       f"{len(differ)} differ")
 for f in differ:
     print(f"  differs: {f}")

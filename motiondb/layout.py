@@ -266,6 +266,17 @@ class Layout:
         return self.report("tables.state.json")
 
     @property
+    def calibration_state(self) -> Path:
+        """The calibrate job's last record (local: Snakemake removes a job's outputs first)."""
+        return self.calibrations / "state.json"
+
+    @property
+    def calibration_members(self) -> Path:
+        """The subjects and sessions the calibrate job read from each manifest, by its SHA-256
+        (local: the manifests name local paths)."""
+        return self.calibrations / "members.json"
+
+    @property
     def privacy_state(self) -> Path:
         """The table files the privacy rule found clean (local: names local paths)."""
         return self.report("privacy.state.json")

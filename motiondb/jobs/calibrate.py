@@ -129,7 +129,7 @@ class CalibrateJob:
     def members(self) -> dict[tuple[str, str], list[SessionMember]]:
         """Every ok motion's subjects by session, from the manifests (read again only when
         ingestion wrote them anew)."""
-        state = self.layout.calibrations / "members.json"
+        state = self.layout.calibration_members
         try:
             doc = json.loads(state.read_text(encoding="utf-8"))
             known = doc["motions"] if doc.get("format") == MEMBERS_FORMAT else {}
@@ -212,7 +212,7 @@ class CalibrateJob:
     def run(self) -> list[SessionRun]:
         """Calibrate every session whose inputs changed; write and return the record (and a
         copy as the job's state: Snakemake removes a job's outputs before it runs)."""
-        state = self.layout.calibrations / "state.json"
+        state = self.layout.calibration_state
         previous = read_calibration_record(state)
         runs = []
         groups = self.members() if self.enabled else {}

@@ -5,7 +5,10 @@
 # motion at a time, the dataset-wide ones no frame data, so memory does not grow with the motion
 # count). Runtime (minutes) grows with the motions per batch (jobs.batches): raise it for large
 # batches (--set-resources reconstruct:runtime=...). SLURM may kill a job above its limits.
-# One batch's stages run as one SLURM job (group "batch"), so a batch costs one submission.
+# A batch costs two submissions: its ingestion (group "ingest"), then its other stages as one
+# SLURM job (group "batch"). Ingestion stays apart because with ik.calibrate the calibrate job
+# reads every batch's ingestion and every reconstruction waits for it (a group may not depend
+# on itself through a job outside it).
 executor: slurm
 jobs: 100
 keep-going: true
@@ -31,7 +34,7 @@ set-resources:
   release: {mem_mb: 2000, runtime: 30}
   model_exports: {mem_mb: 1000, runtime: 10}
 groups:
-  ingest: batch
+  ingest: ingest
   reconstruct: batch
   analysis: batch
   video: batch

@@ -8,8 +8,13 @@ For each dataset, every method fits the same frames on the same scaled MMM model
   ``--subplex-all``); ``lm`` is run again on exactly those frames for the comparison.
 - ``lm``: the default bounded Levenberg–Marquardt solver.
 - ``lm+calib``: ``lm`` on the subject-calibrated model of ``motiondb.recon.calibration``,
-  calibrated on the first half of the frames and scored on the second half (out of sample;
-  n/a while that module is not importable).
+  calibrated on the first half of the frames and scored on the second half (out of sample in
+  time; n/a while that module is not importable).
+- ``lm+calib(other)``: ``lm`` on every frame on the model calibrated on another recording of
+  the same subject (out of sample across motions), against ``lm`` (height-scaled) on the same
+  frames. Synthetic: the calibration sample's subject, whose body and marker placement differ
+  from the height-scaled model (:data:`CROSS_MOTION`); n/a on the plain sample (generated on the
+  height-scaled model) and on real recordings without another one of their subject.
 - ``opensim``: OpenSim's InverseKinematicsTool (default accuracy 1e-5) on the model exported by
   :func:`to_osim` (the coordinates outside the joint set locked at 0, the root's default pose set
   to the pelvis fit ``lm`` starts from) and the markers written to a .trc file here; its .mot is
@@ -64,11 +69,23 @@ from motiondb.formats.mmm import read_mmm
 from motiondb.formats.osim import to_osim
 from motiondb.recon.ik import IKOptions, Solver
 from motiondb.resources import PROJECT_ROOT, SHARED_DATA
-from motiondb.sample.writer import MARKER_NOISE_M, write_sample
+from motiondb.sample.writer import (
+    MARKER_NOISE_M,
+    PERTURBATION,
+    write_calibration_sample,
+    write_sample,
+)
 
 JOINT_SET = "markers"
 MASS_KG = 70.0  # body mass when it is unknown: irrelevant to kinematics
 SYNTHETIC = {0: "walk_slow", 5: "run_forward", 10: "pour_cup"}  # write_sample index: motion
+CROSS_MOTION = {  # write_calibration_sample motion: the motion of the same subject it is
+    "calib_walk_02": "calib_reach_01",  # calibrated on (a reach for a walk and vice versa)
+    "calib_reach_03": "calib_walk_00",
+}
+NO_OTHER = "n/a: no other recording of this subject in the reference data"
+PLAIN_SUBJECT = ("n/a: subject generated on the height-scaled model (nothing to calibrate); "
+                 "cross-motion on the calibration sample's cases")
 KIT_FILE = "mmm/kit-bimanual/Cut_files_motions_3021_Cut1_c_0_05cm_03.xml"
 KIT_MOTION = "true_1723"
 WHOLEBODY = (  # file in c3d/wholebody/, marker set
@@ -82,6 +99,8 @@ KIT_WHOLE = (  # file under mmm/, subject motion: whole recordings
 )
 OPENSIM_ACCURACY = 1e-5
 CALIBRATION_FRAMES = 20
+CROSS_METHOD = "lm+calib(other)"
+TARGET_CROSS_REDUCTION = 0.40  # cross-motion calibrated mean error below the height-scaled one
 
 CLOCK = time.process_time
 """Fitting is timed in CPU seconds of this (single-threaded, pinned) process: frames per
@@ -111,6 +130,7 @@ class Case:
     truth: np.ndarray | None = None  # (n, nq) ground-truth configurations
     reference: np.ndarray | None = None  # (n, nq) MMMTools' own fit
     note: str = ""
+    other: Case | str = NO_OTHER  # another recording of the subject, or why there is none
 
 
 @dataclass
@@ -153,34 +173,53 @@ class Report:
         return None
 
 
+def _sample_case(root: Path, motion: str, frames: int, note: str = "") -> Case:
+    """The first ``frames`` frames of a sample motion under ``root`` on its subject's
+    height-scaled model, with the ground truth."""
+    folder = root / "motions" / motion
+    spec = yaml.safe_load((folder / "motion.yaml").read_text())
+    subject = spec["subjects"][0]["id"]
+    info = yaml.safe_load((root / "subjects" / f"{subject}.yaml").read_text())
+    marker_set = load_marker_sets()[spec["subjects"][0]["marker_set"]]
+    kin = build(scale(load_model(), info["height"], info["mass"]), marker_set)
+    recording = c3d.read_c3d(folder / f"{motion}.c3d")
+    columns = [recording.labels.index(n) for n in kin.marker_names]
+    table = pq.read_table(root / "ground_truth" / motion / "joint_angles.parquet").to_pandas()
+    truth = table[table.subject == subject][list(kin.coordinate_names)].to_numpy()
+    n = min(frames, recording.n_frames)
+    return Case(
+        f"synthetic {motion}",
+        "synthetic",
+        kin,
+        marker_set,
+        recording.markers[:n, columns],
+        recording.rate_hz,
+        truth=truth[:n],
+        note=f"subject {subject}, {info['height']} m, noise {MARKER_NOISE_M * 1e3:g} mm{note}",
+    )
+
+
 def _synthetic_cases(root: Path, frames: int) -> list[Case]:
-    ids = write_sample(root, only=set(SYNTHETIC))
-    cases = []
-    for motion in ids:
-        folder = root / "motions" / motion
-        spec = yaml.safe_load((folder / "motion.yaml").read_text())
-        subject = spec["subjects"][0]["id"]
-        info = yaml.safe_load((root / "subjects" / f"{subject}.yaml").read_text())
-        marker_set = load_marker_sets()[spec["subjects"][0]["marker_set"]]
-        kin = build(scale(load_model(), info["height"], info["mass"]), marker_set)
-        recording = c3d.read_c3d(folder / f"{motion}.c3d")
-        columns = [recording.labels.index(n) for n in kin.marker_names]
-        table = pq.read_table(root / "ground_truth" / motion / "joint_angles.parquet").to_pandas()
-        truth = table[table.subject == subject][list(kin.coordinate_names)].to_numpy()
-        n = min(frames, recording.n_frames)
-        cases.append(
-            Case(
-                f"synthetic {motion}",
-                "synthetic",
-                kin,
-                marker_set,
-                recording.markers[:n, columns],
-                recording.rate_hz,
-                truth=truth[:n],
-                note=f"subject {subject}, {info['height']} m, noise {MARKER_NOISE_M * 1e3:g} mm",
-            )
-        )
-    return cases
+    """The plain sample's :data:`SYNTHETIC` motions (generated on the height-scaled model), then
+    the calibration sample's (:func:`_calibration_cases`)."""
+    plain = root / "sample"
+    cases = [replace(_sample_case(plain, motion, frames), other=PLAIN_SUBJECT)
+             for motion in write_sample(plain, only=set(SYNTHETIC))]
+    return cases + _calibration_cases(root / "calibration", frames)
+
+
+def _calibration_cases(root: Path, frames: int) -> list[Case]:
+    """The calibration sample's :data:`CROSS_MOTION` motions (written to ``root``), each with
+    every frame of the motion it is calibrated on as ``other``."""
+    write_calibration_sample(root)
+    scales = [abs(f - 1.0) * 100 for f in PERTURBATION["scale_factors"].values()]
+    moved = [float(np.linalg.norm(v)) * 1e3 for v in PERTURBATION["offset_changes_m"].values()]
+    note = (f"; calibration sample: segments {min(scales):.0f}–{max(scales):.0f} % longer or "
+            f"shorter and {len(moved)} markers {min(moved):.0f}–{max(moved):.0f} mm off the "
+            "height-scaled model")
+    return [replace(_sample_case(root, motion, frames, note),
+                    other=_sample_case(root, source, sys.maxsize))
+            for motion, source in CROSS_MOTION.items()]
 
 
 def _kit_case(frames: int, file: str = KIT_FILE, name: str = KIT_MOTION) -> Case | str:
@@ -209,6 +248,26 @@ def _kit_case(frames: int, file: str = KIT_FILE, name: str = KIT_MOTION) -> Case
         reference=reference[:n],
         note=f"{path.name}, {motion.height_m} m, {rate:g} Hz",
     )
+
+
+def _kit_other(file: str, name: str) -> Case | str:
+    """Every frame of another :data:`KIT_WHOLE` recording of the subject of ``file``'s motion
+    ``name`` (the same height and mass: the files name no subject), or why there is none."""
+    subject = next(m for m in read_mmm(SHARED_DATA / file) if m.name == name)
+    others = []
+    for other_file, other_name in KIT_WHOLE:
+        path = SHARED_DATA / other_file
+        if other_file == file or not path.is_file():
+            continue
+        motion = next(m for m in read_mmm(path) if m.name == other_name)
+        if (motion.height_m, motion.mass_kg) == (subject.height_m, subject.mass_kg):
+            return _kit_case(sys.maxsize, other_file, other_name)
+        others.append(f"{other_name} of {path.name.split('_')[0]} is {motion.height_m} m, "
+                      f"{motion.mass_kg:g} kg")
+    if not others:
+        return NO_OTHER
+    return (f"{NO_OTHER} ({'; '.join(others)}; this subject {subject.height_m} m, "
+            f"{subject.mass_kg:g} kg)")
 
 
 def estimate_height(marker_set: MarkerSet, markers: np.ndarray) -> float:
@@ -358,35 +417,79 @@ def _calibrate() -> tuple[Callable | None, str]:
     return function, ""
 
 
-def run_calibrated(case: Case, repeats: int) -> Result:
-    """``lm`` on the model calibrated to the subject by ``motiondb.recon.calibration.calibrate``
-    on the first half of the frames; the errors are those of the second half (out of sample:
-    frames the calibration never saw)."""
+@dataclass
+class CalibratedFit:
+    """``lm`` on every frame of a case on a model calibrated to its subject."""
+
+    kin: Kinematics
+    markers: np.ndarray  # the case's markers in the calibrated model's order
+    q: np.ndarray
+    seconds: float  # fitting time, median of the repeats
+    work: str
+    calibration_s: float  # CPU time of the calibration
+
+
+def fit_calibrated(case: Case, source: np.ndarray, rate_hz: float, repeats: int
+                   ) -> CalibratedFit | str:
+    """``lm`` on every frame of ``case`` on its subject's model calibrated by
+    ``motiondb.recon.calibration.calibrate`` on ``source`` (markers in ``case.marker_set``'s
+    order at ``rate_hz``), or why not."""
     calibrate, why = _calibrate()
     if calibrate is None:
-        return Result(case.name, "lm+calib", note=why)
-    half = len(case.markers) // 2
+        return why
     start = CLOCK()
     try:
-        calibration = calibrate(case.kin.body, case.marker_set, case.markers[:half],
-                                case.rate_hz, frames=CALIBRATION_FRAMES)
+        calibration = calibrate(case.kin.body, case.marker_set, source, rate_hz,
+                                frames=CALIBRATION_FRAMES)
     except Exception as exc:  # a colleague's module in progress must not stop the benchmark
-        return Result(case.name, "lm+calib", note=f"n/a: calibrate() failed: {exc!r}"[:200])
+        return f"n/a: calibrate() failed: {exc!r}"[:200]
     took = CLOCK() - start
     kin = build(calibration.body, calibration.markers)
-    order = [case.marker_set.labels.index(n) for n in kin.marker_names]
-    markers = case.markers[:, order]
+    markers = case.markers[:, [case.marker_set.labels.index(n) for n in kin.marker_names]]
     q, seconds, work = run_solver(kin, markers, case.rate_hz, "lm", repeats)
+    return CalibratedFit(kin, markers, q, seconds, work, took)
+
+
+def run_calibrated(case: Case, repeats: int) -> Result:
+    """``lm`` on the model calibrated to the subject on the first half of the frames; the errors
+    are those of the second half (out of sample: frames the calibration never saw)."""
+    half = len(case.markers) // 2
+    fit = fit_calibrated(case, case.markers[:half], case.rate_hz, repeats)
+    if isinstance(fit, str):
+        return Result(case.name, "lm+calib", note=fit)
     held_out = replace(case, markers=case.markers[half:],
                        truth=None if case.truth is None else case.truth[half:],
                        reference=None if case.reference is None else case.reference[half:])
     note = (
-        f"{work}; calibrated in {took:.1f} CPU-s on {CALIBRATION_FRAMES} frames of the first "
-        f"half; errors on the second half ({len(q) - half} frames, held out) against the "
-        "calibrated markers; time for all frames"
+        f"{fit.work}; calibrated in {fit.calibration_s:.1f} CPU-s on {CALIBRATION_FRAMES} "
+        f"frames of the first half; errors on the second half ({len(fit.q) - half} frames, held "
+        "out) against the calibrated markers; time for all frames"
     )
-    return score(held_out, kin, q[half:], markers[half:], "lm+calib", seconds, note,
-                 timed_frames=len(q))
+    return score(held_out, fit.kin, fit.q[half:], fit.markers[half:], "lm+calib", fit.seconds,
+                 note, timed_frames=len(fit.q))
+
+
+def run_cross_motion(case: Case, repeats: int, height_scaled: Result) -> Result:
+    """``lm`` on every frame of ``case`` on the model calibrated on another recording of the
+    same subject (``case.other``): out of sample across motions; the note compares with
+    ``height_scaled``, the ``lm`` row of the same frames on the height-scaled model."""
+    if isinstance(case.other, str):
+        return Result(case.name, CROSS_METHOD, note=case.other)
+    source = case.other
+    fit = fit_calibrated(case, source.markers, source.rate_hz, repeats)
+    if isinstance(fit, str):
+        return Result(case.name, CROSS_METHOD, note=fit)
+    row = score(case, fit.kin, fit.q, fit.markers, CROSS_METHOD, fit.seconds)
+    change = ""
+    if row.mean_mm is not None and height_scaled.mean_mm:
+        change = (f"; height-scaled (lm row) {height_scaled.mean_mm:.2f} mm on the same frames: "
+                  f"{row.mean_mm / height_scaled.mean_mm - 1:+.0%}")
+    row.note = (
+        f"{fit.work}; calibrated in {fit.calibration_s:.1f} CPU-s on {CALIBRATION_FRAMES} frames "
+        f"of {source.name.removeprefix('synthetic ')} (same subject, {len(source.markers)} "
+        f"frames); every frame of this motion held out{change}"
+    )
+    return row
 
 
 def write_trc(path: Path, labels: Sequence[str], markers_m: np.ndarray, rate_hz: float) -> None:
@@ -533,7 +636,7 @@ def run_case(case: Case, args: argparse.Namespace, subplex: bool, report: Report
         report.rows.append(row)
         fps = f"{row.fps:9.1f} frames/s" if row.fps else " " * 18
         mean = f"mean {row.mean_mm:6.2f} mm" if row.mean_mm is not None else row.note
-        print(f"  {row.method:<12} {row.frames:4d} frames {fps}  {mean}", flush=True)
+        print(f"  {row.method:<15} {row.frames:4d} frames {fps}  {mean}", flush=True)
 
     print(
         f"{case.name}: {len(case.markers)} frames, {len(case.kin.marker_names)} markers", flush=True
@@ -555,8 +658,10 @@ def run_case(case: Case, args: argparse.Namespace, subplex: bool, report: Report
         add(score(case, case.kin, q, few, "subplex", seconds, work))
         lm_on_first(len(few), "the subplex frames")
     q, seconds, work = run_solver(case.kin, case.markers, case.rate_hz, "lm", args.repeats)
-    add(score(case, case.kin, q, case.markers, "lm", seconds, work))
+    height_scaled = score(case, case.kin, q, case.markers, "lm", seconds, work)
+    add(height_scaled)
     add(run_calibrated(case, args.repeats))
+    add(run_cross_motion(case, args.repeats, height_scaled))
     if not args.no_opensim:
         count = min(args.opensim_frames, n)
         with tempfile.TemporaryDirectory(prefix="bench-osim-") as tmp:
@@ -816,6 +921,18 @@ def targets(report: Report) -> tuple[list[str], bool]:
             lm.rms_deg < TARGET_RMS_DEG,
             f"{lm.rms_deg:.3f}°",
         )
+    pairs = _pairs(report, CROSS_METHOD)
+    name = (f"{CROSS_METHOD} mean error ≥ {TARGET_CROSS_REDUCTION:.0%} below the height-scaled "
+            "model's (lm)")
+    if not pairs:
+        check(name, None, "no subject with another recording")
+    for lm, cross in pairs:
+        if lm.mean_mm is None or cross.mean_mm is None:
+            check(f"{name}, {lm.dataset}", None, "no fitted frames")
+            continue
+        reduction = 1.0 - cross.mean_mm / lm.mean_mm
+        check(f"{name}, {lm.dataset}", reduction >= TARGET_CROSS_REDUCTION,
+              f"{cross.mean_mm:.2f} vs {lm.mean_mm:.2f} mm ({-reduction:+.0%}, {lm.frames} frames)")
     return lines, passed
 
 
@@ -850,7 +967,8 @@ def _run_slices(args: argparse.Namespace, report: Report) -> None:
     with tempfile.TemporaryDirectory(prefix="bench-sample-") as tmp:
         cases: list[Case | tuple[str, str]] = list(_synthetic_cases(Path(tmp), args.frames))
         kit = _kit_case(args.frames)
-        cases.append(kit if isinstance(kit, Case) else (f"KIT {KIT_MOTION}", kit))
+        cases.append(replace(kit, other=_kit_other(KIT_FILE, KIT_MOTION)) if isinstance(kit, Case)
+                     else (f"KIT {KIT_MOTION}", kit))
         for file, set_name in WHOLEBODY:
             case = _wholebody_case(file, set_name, args.frames)
             name = f"{Path(file).stem} ({set_name})"
@@ -954,7 +1072,9 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
             "minus a 1-frame run (model loading, initSystem and first assembly excluded); "
             f"coordinates outside joint set `{JOINT_SET}` locked; root default pose = lm's "
             "initial pelvis fit. Errors of every method from MotionDB's forward kinematics on "
-            "the same model.",
+            f"the same model. {CROSS_METHOD}: calibrated on {CALIBRATION_FRAMES} frames of "
+            "another recording of the subject, every frame of this one scored; its calibration "
+            "time is in the note, not in the rate.",
         ]
     print()
     print("\n".join(text))

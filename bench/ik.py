@@ -915,7 +915,8 @@ def targets(report: Report) -> tuple[list[str], bool]:
         check("lm mean error < MMMTools' own fit (KIT)", None, "no KIT data")
     for lm, other in pairs:
         compare(f"lm mean error < MMMTools' own fit, {lm.dataset}", lm, other, strict=True)
-    for lm in (r for r in full_lm if r.rms_deg is not None):
+    perturbed = {f"synthetic {motion}" for motion in CROSS_MOTION}  # not the lm model
+    for lm in (r for r in full_lm if r.rms_deg is not None and r.dataset not in perturbed):
         check(
             f"lm joint RMS < {TARGET_RMS_DEG:g}° (≤ 1 mm noise), {lm.dataset}",
             lm.rms_deg < TARGET_RMS_DEG,
@@ -1074,7 +1075,8 @@ def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:
             "initial pelvis fit. Errors of every method from MotionDB's forward kinematics on "
             f"the same model. {CROSS_METHOD}: calibrated on {CALIBRATION_FRAMES} frames of "
             "another recording of the subject, every frame of this one scored; its calibration "
-            "time is in the note, not in the rate.",
+            "time is in the note, not in the rate. The joint RMS target is for the plain sample: "
+            "the calibration sample's subject is not the height-scaled model lm fits.",
         ]
     print()
     print("\n".join(text))

@@ -11,11 +11,14 @@ from bench.ik import (
     NO_OTHER,
     TARGET_CROSS_REDUCTION,
     Case,
+    Report,
+    Result,
     _calibration_cases,
     _kit_other,
     run_cross_motion,
     run_solver,
     score,
+    targets,
 )
 
 
@@ -39,3 +42,19 @@ def test_the_kit_subjects_have_no_other_recording(shared_data: Path) -> None:
     why = _kit_other(KIT_FILE, KIT_MOTION)
     assert isinstance(why, str) and why.startswith(NO_OTHER)
     assert "1.79 m, 78 kg" in why and "1.68 m, 62 kg" in why
+
+
+def test_targets_hold_the_cross_motion_row_to_the_height_scaled_one() -> None:
+    def row(dataset: str, method: str, mean_mm: float, rms_deg: float | None = None) -> Result:
+        return Result(dataset, method, 300, 300, 0.1, mean_mm, mean_mm, rms_deg)
+
+    report = Report([row("synthetic calib_walk_02", "lm", 7.12, 3.0),
+                     row("synthetic calib_walk_02", CROSS_METHOD, 0.75),
+                     row("synthetic calib_reach_03", "lm", 2.0, 3.0),
+                     row("synthetic calib_reach_03", CROSS_METHOD, 1.5)])
+    lines, passed = targets(report)
+    cross = [line for line in lines if line.startswith(f"| {CROSS_METHOD}")]
+    assert cross[0].endswith("(-89%, 300 frames) | PASS |")
+    assert cross[1].endswith("(-25%, 300 frames) | MISS |") and not passed
+    # the calibration sample's subject is not the model lm fits: no joint RMS target there
+    assert not any("joint RMS" in line for line in lines)

@@ -29,6 +29,7 @@ once. A results folder holds::
     planning.state.json              what planning found each motion reads, and when
     reports/privacy.state.json       the table files the gate found clean, and under what
     reports/tables.state.json        the key each motion's rows of the dataset tables came from
+    reports/tables.known/<table>.parquet  links to the tables those rows are in (local)
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
 
@@ -264,6 +265,11 @@ class Layout:
         """The key each motion's rows of the dataset tables were made from (motiondb.db.catalog
         .motion_key; local)."""
         return self.report("tables.state.json")
+
+    def known_table(self, name: str) -> Path:
+        """The tables job's own link to a dataset table it wrote last (Snakemake removes a
+        job's outputs before it runs; the next job reuses the rows from here)."""
+        return self.root / "reports" / "tables.known" / f"{name}.parquet"
 
     @property
     def calibration_state(self) -> Path:

@@ -285,8 +285,11 @@ class Gate:
             if pa.types.is_dictionary(kind):
                 values, kind = values.cast(kind.value_type), kind.value_type
             if pa.types.is_string(kind) or pa.types.is_large_string(kind):
-                for text in pc.unique(values).to_pylist():
-                    for hit in self.text_hits(text or ""):
+                distinct = [t or "" for t in pc.unique(values).to_pylist()]
+                if not self.text_hits("\0".join(distinct)):  # one scan; each value's hits are
+                    continue  # the joined text's (NUL composes with nothing)
+                for text in distinct:
+                    for hit in self.text_hits(text):
                         row = pc.index(values, text).as_py()
                         findings.append(Finding(_cell(where, table, name, column, row),
                                                 hit.subject, f"contains subject "

@@ -19,7 +19,7 @@ from motiondb.jobs.tables import (
     read_known_rows,
     read_unreadable,
     remove_stale_parts,
-    write_known_keys,
+    write_known,
 )
 from motiondb.layout import FILE_TABLES, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
@@ -31,14 +31,17 @@ layout = Layout(snakemake.config["results"])  # noqa: F821
 runs = {stage: read_records(inputs[stage]) for stage in STAGES}
 fit_summary = pa.concat_tables([pq.ParquetFile(p).read() for p in inputs.fit_summary]) \
     if inputs.fit_summary else tables.empty("fit_summary")
+known = read_known_rows(layout)
 built, failures, keys = build_tables(
     params.raw, layout.root, load_dataset_info(params.raw), runs,
     read_descriptions(inputs.descriptions), read_unreadable(inputs.part_records), fit_summary,
-    load_tree(inputs.taxonomy), read_known_rows(layout))
+    load_tree(inputs.taxonomy), known)
+reused = sum(known.keys.get(m) == k for m, k in keys.items())
+log.info("tables: rows of %d motions reused, %d made again", reused, len(keys) - reused)
 built |= calibration_tables(layout, read_calibration_records(inputs.calibrations))
 for name, path in zip(FILE_TABLES, output.tables, strict=True):
     tables.write_table(path, built[name])
-write_known_keys(layout, keys)  # after the tables: a key never vouches for rows not written
+write_known(layout, keys)  # after the tables: a key never vouches for rows not written
 for path in remove_stale_parts(layout, params.batches):
     log.info("removed the part of a batch no longer planned: %s", path)
 motions = built["motions"].to_pylist()

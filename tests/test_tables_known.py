@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from motiondb.db.catalog import MOTION_TABLES, KnownRows, build_tables, known_ro
 from motiondb.db.tables import write_table
 from motiondb.jobs.batches import read_records
 from motiondb.jobs.describe import read_descriptions
-from motiondb.jobs.tables import read_known_rows
+from motiondb.jobs.tables import read_known_rows, write_known
 from motiondb.layout import DESCRIBE, STAGES, Layout
 from motiondb.raw.loader import load_dataset_info
 from motiondb.taxonomy import load_tree
@@ -68,22 +69,27 @@ def test_known_rows_give_the_cold_build(inputs: dict, monkeypatch: pytest.Monkey
     assert comments["walk_fast"] == "Edited comment."
 
 
-def test_known_rows_of_other_columns_or_unreadable_are_not_used(workflow_results: Path,
-                                                              tmp_path: Path) -> None:
-    """The tables job reads the last build's rows back only when they have today's columns:
-    tables of an older MotionDB (or a garbled state) make every motion's rows again."""
+def test_known_rows_outlive_the_removal_of_the_jobs_outputs(workflow_results: Path,
+                                                             tmp_path: Path) -> None:
+    """Snakemake removes a job's outputs (the dataset tables) before it runs: the tables job
+    keeps its own links to what it wrote, so the next job still reuses the rows. Rows of other
+    columns (an older MotionDB) or a garbled state make every motion's rows again."""
     results = tmp_path / "results"
     (results / "tables").mkdir(parents=True)
     layout, source = Layout(results), Layout(workflow_results)
     for name in MOTION_TABLES:
         layout.table(name).write_bytes(source.table(name).read_bytes())
-    layout.tables_state.parent.mkdir(parents=True, exist_ok=True)
-    layout.tables_state.write_bytes(source.tables_state.read_bytes())
+    keys = json.loads(source.tables_state.read_text())["motions"]
+    write_known(layout, keys)
+    for name in MOTION_TABLES:
+        layout.table(name).unlink()  # as Snakemake does before the next tables job
     known = read_known_rows(layout)
-    assert set(known.tables) == set(MOTION_TABLES) and len(known.keys) == 14
-    motions = pq.read_table(layout.table("motions"))
-    pq.write_table(motions.drop_columns(["comment"]), layout.table("motions"))
+    assert known.keys == keys and len(keys) == 14
+    assert all(known.tables[n].equals(pq.read_table(source.table(n))) for n in MOTION_TABLES)
+    motions = pq.read_table(layout.known_table("motions"))
+    pq.write_table(motions.drop_columns(["comment"]), layout.known_table("motions"))
     assert read_known_rows(layout) == KnownRows()
-    layout.table("motions").write_bytes(source.table("motions").read_bytes())
+    layout.known_table("motions").write_bytes(source.table("motions").read_bytes())
+    assert read_known_rows(layout).keys == keys
     layout.tables_state.write_text("{garbled")
     assert read_known_rows(layout) == KnownRows()

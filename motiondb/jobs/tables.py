@@ -1,5 +1,6 @@
 """A batch's parts of the partitioned dataset tables: every per-motion table of the batch's
-motions, public rows only, written motion by motion (memory: one motion's table at a time).
+motions, public rows only, read motion by motion and written in row groups of GROUP_ROWS rows
+(memory: one motion's tables and one row group per table, whatever the motion count).
 
 A motion whose per-motion tables cannot be read back contributes no rows; the part's record
 (``batches/tables/<batch>.json``) names it, and the tables rule makes it that motion's failure.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -36,8 +38,12 @@ def public_rows(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
     return table if visibility == "public" else table.slice(0, 0)
 
 
+GROUP_ROWS = 131_072  # rows per row group of a part: readers pay per group, writers hold one
+
+
 class _Part:
-    """One table's part, written row group by row group into a temporary file beside it."""
+    """One table's part, written row group by row group (GROUP_ROWS rows, the last fewer) into
+    a temporary file beside it; motions' rows are held until a group is full."""
 
     def __init__(self, name: str, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -47,12 +53,28 @@ class _Part:
         self.schema = tables.TABLES[name].schema
         self.writer = pq.ParquetWriter(tmp, self.schema, compression="zstd",
                                        write_statistics=True)
+        self.pending: list[pa.Table] = []
+        self.rows = 0
 
     def add(self, table: pa.Table) -> None:
         if table.num_rows:
-            self.writer.write_table(table.cast(self.schema))
+            self.pending.append(table.cast(self.schema))
+            self.rows += table.num_rows
+        if self.rows >= GROUP_ROWS:
+            self._flush(GROUP_ROWS)
+
+    def _flush(self, rows: int) -> None:
+        """Write the held rows as groups of ``rows`` rows; keep the rest of a group held."""
+        held = pa.concat_tables(self.pending)
+        whole = held.num_rows - held.num_rows % rows
+        if whole:
+            self.writer.write_table(held.slice(0, whole), row_group_size=rows)
+        self.pending = [held.slice(whole)] if whole < held.num_rows else []
+        self.rows = held.num_rows - whole
 
     def close(self) -> None:
+        if self.rows:
+            self._flush(self.rows)
         self.writer.close()  # an empty part still has the schema
         os.chmod(self.tmp, 0o644)
         os.replace(self.tmp, self.path)
@@ -128,7 +150,7 @@ def read_known_rows(layout: Layout) -> KnownRows:
         doc = json.loads(layout.tables_state.read_text(encoding="utf-8"))
         if doc.get("format") != KNOWN_FORMAT:
             return KnownRows()
-        built = {name: pq.read_table(layout.table(name)) for name in MOTION_TABLES}
+        built = {name: pq.read_table(layout.known_table(name)) for name in MOTION_TABLES}
         if any(not table.schema.equals(tables.TABLES[name].schema, check_metadata=False)
                for name, table in built.items()):
             return KnownRows()  # made by a MotionDB whose tables had other columns
@@ -137,8 +159,22 @@ def read_known_rows(layout: Layout) -> KnownRows:
         return KnownRows()
 
 
-def write_known_keys(layout: Layout, keys: dict[str, str]) -> None:
-    """Keep each motion's key for the next tables job (local, never published)."""
+def write_known(layout: Layout, keys: dict[str, str]) -> None:
+    """Keep each motion's key and the MOTION_TABLES just written for the next tables job
+    (local, never published): the tables as hard links (a copy where links fail), made
+    after the old keys are gone, so a key never vouches for rows of another build."""
+    layout.tables_state.unlink(missing_ok=True)
+    for name in MOTION_TABLES:
+        target = layout.known_table(name)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+        os.close(fd)
+        os.unlink(tmp)
+        try:
+            os.link(layout.table(name), tmp)
+        except OSError:
+            shutil.copyfile(layout.table(name), tmp)
+        os.replace(tmp, target)
     write_atomic(layout.tables_state, json.dumps({"format": KNOWN_FORMAT,
                                                   "motions": dict(sorted(keys.items()))},
                                                  separators=(",", ":")) + "\n")

@@ -20,6 +20,8 @@ from motiondb.layout import SITE_STAGES, Layout
 from motiondb.privacy import Gate, private_values_of
 from motiondb.resources import SITE_DIR
 from motiondb.web.records import load_catalog, motion_records
+from motiondb.web import site
+from motiondb.web.examples import SQL_EXAMPLES, read_tables
 from motiondb.web.site import BuildReport, build_site, environment, one_down, state_path
 
 MOTIONS = 121
@@ -214,3 +216,34 @@ def test_a_motion_with_unchanged_runs_is_kept_whole(results: Path, tmp_path: Pat
     again = _build(results, runs=_runs(motions, changed=motion))
     assert set(again.written) == {page}
     _as_cold(results, tmp_path, runs=_runs(motions, changed=motion))
+
+
+def test_example_queries_run_again_only_when_a_table_they_read_changed(
+        results: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SQL examples mostly read frame tables; a metadata edit reruns only those that read
+    the edited table (the others' results are the last build's)."""
+    ran: list[str] = []
+    original = site.run_sql_examples
+    monkeypatch.setattr(site, "run_sql_examples",
+                        lambda con, examples: ran.extend(e.title for e in examples)
+                        or original(con, examples))
+    _build(results)
+    assert ran == []
+    _edit(results, "motions", lambda rows: [{**r, "comment": "edited"} for r in rows])
+    _build(results)
+    with connect(results / "index" / "motiondb.duckdb") as con:
+        readers = [e.title for e in SQL_EXAMPLES if "motions" in read_tables(con, e.sql)]
+    assert ran == readers and 0 < len(readers) < len(SQL_EXAMPLES)
+    _as_cold(results, tmp_path)
+
+
+def test_the_query_page_shows_the_first_results(results: Path, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(site, "SHOWN_ROWS", 2)
+    _build(results)
+    page = (results / "site" / "queries.html").read_text(encoding="utf-8")
+    lists = re.findall(r"</code></h3>\n<p>(\d+) motions: (.*?) — ", page)
+    count, links = next((int(n), links) for n, links in lists if int(n) > 2)
+    assert links.count("<a href") == 2 and links.endswith(f"and {count - 2} more")
+    assert re.search(r"<p>(\d+) rows; the first 2 shown\.</p>", page)
+    _as_cold(results, tmp_path)

@@ -7,6 +7,7 @@ results are deterministic.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import duckdb
@@ -150,3 +151,19 @@ def run_sql_examples(
             error = str(exc).splitlines()[0]
             out.append({"example": example, "columns": [], "rows": [], "error": error})
     return out
+
+
+def read_tables(con: duckdb.DuckDBPyConnection, sql: str) -> frozenset[str]:
+    """The names a query reads from (its tables, views and common table expressions), from
+    DuckDB's own parse of it."""
+    (text,) = con.execute("SELECT json_serialize_sql(?)", [sql]).fetchone()
+    found, pending = set(), [json.loads(text)]
+    while pending:
+        node = pending.pop()
+        if isinstance(node, dict):
+            if node.get("type") == "BASE_TABLE":
+                found.add(node["table_name"])
+            pending.extend(node.values())
+        elif isinstance(node, list):
+            pending.extend(node)
+    return frozenset(found)

@@ -35,13 +35,13 @@ from motiondb.db.query import QueryError
 from motiondb.db.search import motion_ids
 from motiondb.errors import InputError, MotionDBError
 from motiondb.files import write_atomic
-from motiondb.jobs.batches import MotionRun
+from motiondb.jobs.batches import MotionRun, stamp
 from motiondb.jsdata import as_script
-from motiondb.layout import RAW_PREFIX, SITE_STAGES, Layout
+from motiondb.layout import RAW_PREFIX, SITE_STAGES, TABLES, Layout
 from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
-from motiondb.web.examples import run_sql_examples
+from motiondb.web.examples import SQL_EXAMPLES, SqlExample, read_tables, run_sql_examples
 from motiondb.web.player import categories, player_payload, read_columns
 from motiondb.web.plots import Series, line_chart
 from motiondb.web.records import (
@@ -68,6 +68,7 @@ log = logging.getLogger(__name__)
 
 THREE_JS = PROJECT_ROOT / "site" / "node_modules" / "three" / "build" / "three.min.js"
 PAGE_SIZE = 100  # motions per list page (motion list, tag, subject and object pages)
+SHOWN_ROWS = 20  # rows of an example query's result, motions of a tag query shown
 T = TypeVar("T")
 LEG_JOINTS = ("LHx", "RHx", "LKx", "RKx", "LAx", "RAx")
 ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
@@ -527,6 +528,28 @@ def _sources(writer: SiteWriter, layout: Layout, motion_id: str,
     return writer.remember(f"sources/{motion_id}", digest(manifest), read)
 
 
+def sql_results(writer: SiteWriter, layout: Layout, index: Path,
+                identity: str) -> list[dict]:
+    """The SQL examples' results (columns, the first SHOWN_ROWS rows, the number of rows or
+    the error), each run again only when a table it reads changed (by its files' sizes and
+    modification times): most read frame tables, which a tag edit does not touch."""
+    out = []
+    with connect(index) as con:
+        for number, example in enumerate(SQL_EXAMPLES):
+            names = sorted(read_tables(con, example.sql) & set(TABLES))
+            key = digest(identity, example.sql, SHOWN_ROWS,
+                         [[name, [stamp(p) for p in layout.table_files(name)]]
+                          for name in names])
+
+            def run(example: SqlExample = example) -> dict:
+                (result,) = run_sql_examples(con, (example,))
+                return {"columns": result["columns"], "rows": result["rows"][:SHOWN_ROWS],
+                        "count": len(result["rows"]), "error": result["error"]}
+
+            out.append({**writer.remember(f"sql/{number}", key, run), "example": example})
+    return out
+
+
 def one_down(fragment: str) -> Markup:
     """An HTML fragment of the top folder whose links all start with the root (``href="{{ root
     }}..."``), as it is one folder down: each link starts with ``../`` (``href="`` cannot be
@@ -588,7 +611,6 @@ def build_site(
     with connect(index) as con:
         tree = index_tree(con)
         errors = fit_errors(con)
-        sql = run_sql_examples(con)
         tags = tag_query_examples(con) if tag_queries else []
     if set(errors) != {m["motion_id"] for m in catalog.table("motions")}:
         raise InputError(index, "the index holds other motions than the tables: rebuild it")
@@ -599,6 +621,7 @@ def build_site(
     identity = build_identity(templates, gate, dataset=info, tree=[repr(n) for n in tree.nodes],
                               player=player, page_size=PAGE_SIZE)
     writer = SiteWriter(out, gate, load_state(state_path(out)))
+    sql = sql_results(writer, layout, index, identity)
     nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
                     "depth": tree.depth(n.id), "description": n.description} for n in tree.nodes}
     counted = {k: {**node, "count": counts[k]} for k, node in nodes.items()}
@@ -753,7 +776,7 @@ def build_site(
            counts={k: len(v) for k, v in by_subject.items()})
     shared("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
            counts={k: len(v) for k, v in by_object.items()})
-    shared("queries.html", "queries.html", sql=sql, tags=tags)
+    shared("queries.html", "queries.html", sql=sql, tags=tags, shown=SHOWN_ROWS)
     shared("downloads.html", "downloads.html")
     public = [f for r in records for f in r["files"]]
     motion_nodes = [counted[i] for i in tree.descendants("motion")] if "motion" in tree else []

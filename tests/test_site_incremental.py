@@ -19,9 +19,9 @@ from motiondb.jobs.batches import MotionRun
 from motiondb.layout import SITE_STAGES, Layout
 from motiondb.privacy import Gate, private_values_of
 from motiondb.resources import SITE_DIR
-from motiondb.web.records import load_catalog, motion_records
 from motiondb.web import site
 from motiondb.web.examples import SQL_EXAMPLES, read_tables
+from motiondb.web.records import load_catalog, motion_records
 from motiondb.web.site import BuildReport, build_site, environment, one_down, state_path
 
 MOTIONS = 121

@@ -30,6 +30,7 @@ once. A results folder holds::
     reports/privacy.state.json       the table files the gate found clean, and under what
     reports/tables.state.json        the key each motion's rows of the dataset tables came from
     reports/tables.known/<table>.parquet  links to the tables those rows are in (local)
+    reports/parts.known/               the same for the table parts, by batch (local)
     release/                         release archives (``snakemake release``)
     logs/, benchmarks/               one per job
 
@@ -265,6 +266,14 @@ class Layout:
         """The key each motion's rows of the dataset tables were made from (motiondb.db.catalog
         .motion_key; local)."""
         return self.report("tables.state.json")
+
+    def known_part(self, name: str, batch: str) -> Path:
+        """The part job's own link to a part it wrote last (as :meth:`known_table`)."""
+        return self.root / "reports" / "parts.known" / name / f"{batch}.parquet"
+
+    def known_parts_state(self, batch: str) -> Path:
+        """The key each motion's rows of a batch's parts were made from (local)."""
+        return self.root / "reports" / "parts.known" / f"{batch}.json"
 
     def known_table(self, name: str) -> Path:
         """The tables job's own link to a dataset table it wrote last (Snakemake removes a

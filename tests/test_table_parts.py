@@ -4,6 +4,8 @@ summaries in 3.7 s)."""
 
 from __future__ import annotations
 
+import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +14,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from motiondb.db import tables
+from motiondb.files import sha256
 from motiondb.jobs import tables as parts
+from motiondb.jobs.batches import read_records
+from motiondb.layout import PARTITIONED, STAGES, Layout
 
 
 def _com_rows(motion: str, frames: int) -> pa.Table:
@@ -45,3 +50,56 @@ def test_parts_hold_the_rows_in_groups_of_bounded_size(tmp_path: Path, group: in
     assert sizes == [group] * (total // group) + ([total % group] if total % group else [])
     assert written.read().equals(pa.concat_tables(motions))
     assert not list((tmp_path / "com").glob(".*"))  # no temporary file left
+
+
+def _runs(results: Path, batch: str) -> dict:
+    layout = Layout(results)
+    return {stage: read_records([layout.batch_record(stage, batch)]) for stage in STAGES}
+
+
+def _parts(results: Path, batch: str) -> dict[str, bytes]:
+    return {name: Layout(results).table_part(name, batch).read_bytes() for name in PARTITIONED}
+
+
+def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path, tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """The rows of motions whose tables and manifest are unchanged come from the last part
+    (kept beside the outputs, which Snakemake removes first: the workflow's own part job left
+    them), streamed; the parts are those of a cold build, also after one motion's table
+    changed."""
+    results = tmp_path / "results"
+    shutil.copytree(workflow_results, results, symlinks=True)
+    layout = Layout(results)
+    batch = max(p.stem for p in (results / "batches" / "tables").glob("*.json"))
+    motions = tuple(read_records([layout.batch_record("ingest", batch)]))
+    record = tmp_path / "record.json"
+    assert _parts(results, batch) == _parts(workflow_results, batch)
+    assert len(motions) > 1 and parts.write_parts(layout, batch, motions, record,
+                                                  _runs(results, batch))[1] == len(motions)
+    assert _parts(results, batch) == _parts(workflow_results, batch)  # the workflow's parts
+    shutil.rmtree(results / "reports" / "parts.known")  # cold
+    monkeypatch.setattr(parts, "GROUP_ROWS", 7)  # motions span many row groups
+    assert parts.write_parts(layout, batch, motions, record, _runs(results, batch))[1] == 0
+    cold = _parts(results, batch)
+    read: list[str] = []
+    original = pq.read_table
+    monkeypatch.setattr(parts.pq, "read_table",
+                        lambda path, *a, **k: read.append(Path(path).parent.name)
+                        or original(path, *a, **k))
+    for name in PARTITIONED:
+        layout.table_part(name, batch).unlink()  # as Snakemake does before the job
+    unreadable, reused = parts.write_parts(layout, batch, motions, record, _runs(results, batch))
+    assert (unreadable, reused, read) == ([], len(motions), [])
+    assert _parts(results, batch) == cold
+    edited = motions[len(motions) // 2]
+    com = layout.motion_table(edited, "com")
+    tables.write_table(str(com), pq.read_table(com).slice(0, 3))
+    runs = _runs(results, batch)
+    runs["analysis"][edited] = replace(runs["analysis"][edited], outputs={
+        **runs["analysis"][edited].outputs, "com.parquet": sha256(com)})
+    assert parts.write_parts(layout, batch, motions, record, runs) == ([], len(motions) - 1)
+    assert set(read) == {edited}
+    warm = _parts(results, batch)
+    shutil.rmtree(results / "reports" / "parts.known")
+    parts.write_parts(layout, batch, motions, record, runs)  # cold: no known parts
+    assert _parts(results, batch) == warm != cold

@@ -12,7 +12,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pyarrow as pa
@@ -23,11 +23,13 @@ from motiondb.db import tables
 from motiondb.db.catalog import MOTION_TABLES, KnownRows, known_rows
 from motiondb.errors import InputError
 from motiondb.files import write_atomic
-from motiondb.layout import DERIVED_PREFIX, PARTITIONED, Layout
+from motiondb.jobs.batches import MotionRun, fingerprint
+from motiondb.layout import DERIVED_PREFIX, PARTITIONED, PER_MOTION_TABLES, Layout
 from motiondb.manifest import read_manifest
 from motiondb.stage import public_message
 
 RECORD_FORMAT = 1
+KNOWN_FORMAT = 1  # of the local states the tables and part jobs keep for their next run
 
 
 def public_rows(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
@@ -84,14 +86,73 @@ class _Part:
         self.tmp.unlink(missing_ok=True)
 
 
-def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: Path) -> list[dict]:
+class _KnownPart:
+    """The last build's part of a table (its own link: Snakemake removes the job's outputs
+    before it runs), read a row group at a time, in motion order."""
+
+    def __init__(self, path: Path, schema: pa.Schema) -> None:
+        self.file = pq.ParquetFile(path)
+        if not self.file.schema_arrow.equals(schema, check_metadata=False):
+            raise ValueError(f"{path}: made with other columns")
+        self.group, self.held = 0, self.file.schema_arrow.empty_table()
+
+    def rows(self, motion_id: str) -> pa.Table:
+        """The motion's rows (motions before it are passed over; parts hold motions in id
+        order, so at most two row groups are held)."""
+        while self.group < self.file.num_row_groups and (
+                not self.held.num_rows or self.held["motion_id"][-1].as_py() <= motion_id):
+            self.held = pa.concat_tables([self.held, self.file.read_row_group(self.group)])
+            self.group += 1
+        ids = self.held["motion_id"]
+        found = self.held.filter(pc.equal(ids, motion_id))
+        self.held = self.held.filter(pc.greater(ids, motion_id))
+        return found
+
+
+def part_key(runs: Mapping[str, Mapping[str, MotionRun]], motion_id: str) -> str | None:
+    """What a motion's rows of the parts are made from: its manifest (visibility) and each of
+    its per-motion tables, by SHA-256 as the stages recorded them; None when a stage has no
+    record of it."""
+    try:
+        return fingerprint("table_parts", runs["ingest"][motion_id].outputs["manifest.json"],
+                           [[name, runs[stage][motion_id].outputs[f"{name}.parquet"]]
+                            for name, stage in PER_MOTION_TABLES.items()])
+    except KeyError:
+        return None
+
+
+def _known_parts(layout: Layout, batch: str) -> tuple[dict[str, str], dict[str, _KnownPart]]:
+    """The last part job's keys and parts of the batch; none when any is missing, unreadable
+    or of other columns (every motion is read again)."""
+    try:
+        doc = json.loads(layout.known_parts_state(batch).read_text(encoding="utf-8"))
+        if doc.get("format") != KNOWN_FORMAT:
+            return {}, {}
+        return doc["motions"], {name: _KnownPart(layout.known_part(name, batch),
+                                                 tables.TABLES[name].schema)
+                                for name in PARTITIONED}
+    except (OSError, ValueError, KeyError, TypeError, pa.ArrowException):
+        return {}, {}
+
+
+def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: Path,
+                runs: Mapping[str, Mapping[str, MotionRun]]) -> tuple[list[dict], int]:
     """Write the batch's part of every partitioned table and the part record; the motions
-    whose results cannot be read back ({motion_id, error})."""
+    whose results cannot be read back ({motion_id, error}) and how many motions' rows came
+    from the last parts (those whose :func:`part_key` is unchanged, streamed: memory of two
+    row groups per table)."""
     parts = {name: _Part(name, layout.table_part(name, batch)) for name in PARTITIONED}
     roots = ((layout.root, DERIVED_PREFIX),)
-    unreadable = []
+    known_keys, known = _known_parts(layout, batch)
+    keys, unreadable, reused = {}, [], 0
     try:
         for motion_id in sorted(motion_ids):
+            key = part_key(runs, motion_id)
+            if key is not None and known and known_keys.get(motion_id) == key:
+                for name in PARTITIONED:
+                    parts[name].add(known[name].rows(motion_id))
+                keys[motion_id], reused = key, reused + 1
+                continue
             try:
                 visibility = read_manifest(layout.manifest(motion_id)).data_visibility
                 rows = {name: public_rows(name, pq.read_table(layout.motion_table(motion_id,
@@ -106,16 +167,43 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
                 continue
             for name, table in rows.items():
                 parts[name].add(table)
+            if key is not None:
+                keys[motion_id] = key
     except BaseException:
         for part in parts.values():
             part.discard()
         raise
     for part in parts.values():
         part.close()
+    _keep_parts(layout, batch, keys)
     write_atomic(record, json.dumps({"format": RECORD_FORMAT, "batch": batch,
                                      "motions": sorted(motion_ids),
                                      "unreadable": unreadable}, indent=1) + "\n")
-    return unreadable
+    return unreadable, reused
+
+
+def _keep_parts(layout: Layout, batch: str, keys: Mapping[str, str]) -> None:
+    """Keep the batch's parts (links) and its motions' keys for the next part job; the old
+    keys go first, so a key never vouches for rows of another build."""
+    layout.known_parts_state(batch).unlink(missing_ok=True)
+    for name in PARTITIONED:
+        _link(layout.table_part(name, batch), layout.known_part(name, batch))
+    write_atomic(layout.known_parts_state(batch),
+                 json.dumps({"format": KNOWN_FORMAT, "motions": dict(sorted(keys.items()))},
+                            separators=(",", ":")) + "\n")
+
+
+def _link(source: Path, target: Path) -> None:
+    """Replace ``target`` by a hard link to ``source`` (a copy where links fail)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
+    os.close(fd)
+    os.unlink(tmp)
+    try:
+        os.link(source, tmp)
+    except OSError:
+        shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
 
 
 def read_unreadable(records: Sequence[Path]) -> dict[str, str]:
@@ -139,7 +227,6 @@ def remove_stale_parts(layout: Layout, batches: Sequence[str]) -> list[Path]:
     return removed
 
 
-KNOWN_FORMAT = 1
 
 
 def read_known_rows(layout: Layout) -> KnownRows:
@@ -165,16 +252,7 @@ def write_known(layout: Layout, keys: dict[str, str]) -> None:
     after the old keys are gone, so a key never vouches for rows of another build."""
     layout.tables_state.unlink(missing_ok=True)
     for name in MOTION_TABLES:
-        target = layout.known_table(name)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-        os.close(fd)
-        os.unlink(tmp)
-        try:
-            os.link(layout.table(name), tmp)
-        except OSError:
-            shutil.copyfile(layout.table(name), tmp)
-        os.replace(tmp, target)
+        _link(layout.table(name), layout.known_table(name))
     write_atomic(layout.tables_state, json.dumps({"format": KNOWN_FORMAT,
                                                   "motions": dict(sorted(keys.items()))},
                                                  separators=(",", ":")) + "\n")

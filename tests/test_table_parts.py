@@ -78,9 +78,13 @@ def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path,
                                                   _runs(results, batch))[1] == len(motions)
     assert _parts(results, batch) == _parts(workflow_results, batch)  # the workflow's parts
     shutil.rmtree(results / "reports" / "parts.known")  # cold
-    monkeypatch.setattr(parts, "GROUP_ROWS", 7)  # motions span many row groups
+    monkeypatch.setattr(parts, "GROUP_ROWS", 5000)  # motions span several row groups
     assert parts.write_parts(layout, batch, motions, record, _runs(results, batch))[1] == 0
     cold = _parts(results, batch)
+    groups = pq.ParquetFile(layout.table_part("markers", batch))
+    ids = [groups.read_row_group(g, columns=["motion_id"])["motion_id"]
+           for g in range(groups.num_row_groups)]
+    assert any(a[-1] == b[0] for a, b in zip(ids, ids[1:]))  # a motion across two groups
     read: list[str] = []
     original = pq.read_table
     monkeypatch.setattr(parts.pq, "read_table",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import shutil
 from dataclasses import replace
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +85,7 @@ def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path,
     groups = pq.ParquetFile(layout.table_part("markers", batch))
     ids = [groups.read_row_group(g, columns=["motion_id"])["motion_id"]
            for g in range(groups.num_row_groups)]
-    assert any(a[-1] == b[0] for a, b in zip(ids, ids[1:]))  # a motion across two groups
+    assert any(a[-1] == b[0] for a, b in pairwise(ids))  # a motion across two groups
     read: list[str] = []
     original = pq.read_table
     monkeypatch.setattr(parts.pq, "read_table",

@@ -149,10 +149,15 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
         for motion_id in sorted(motion_ids):
             key = part_key(runs, motion_id)
             if key is not None and known and known_keys.get(motion_id) == key:
-                for name in PARTITIONED:
-                    parts[name].add(known[name].rows(motion_id))
-                keys[motion_id], reused = key, reused + 1
-                continue
+                try:
+                    rows = {name: known[name].rows(motion_id) for name in PARTITIONED}
+                except (OSError, ValueError, pa.ArrowException):
+                    known = {}  # a damaged last part: this motion and the rest are read
+                else:
+                    for name, table in rows.items():
+                        parts[name].add(table)
+                    keys[motion_id], reused = key, reused + 1
+                    continue
             try:
                 visibility = read_manifest(layout.manifest(motion_id)).data_visibility
                 rows = {name: public_rows(name, pq.read_table(layout.motion_table(motion_id,
@@ -183,14 +188,20 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
 
 
 def _keep_parts(layout: Layout, batch: str, keys: Mapping[str, str]) -> None:
-    """Keep the batch's parts (links) and its motions' keys for the next part job; the old
-    keys go first, so a key never vouches for rows of another build."""
-    layout.known_parts_state(batch).unlink(missing_ok=True)
-    for name in PARTITIONED:
-        _link(layout.table_part(name, batch), layout.known_part(name, batch))
-    write_atomic(layout.known_parts_state(batch),
-                 json.dumps({"format": KNOWN_FORMAT, "motions": dict(sorted(keys.items()))},
-                            separators=(",", ":")) + "\n")
+    """Keep the batch's parts (links) and its motions' keys for the next part job."""
+    _keep(layout.known_parts_state(batch), keys,
+          {layout.table_part(n, batch): layout.known_part(n, batch) for n in PARTITIONED})
+
+
+def _keep(state: Path, keys: Mapping[str, str], links: Mapping[Path, Path]) -> None:
+    """Write a job's local state for its next run: hard links to what it wrote (``links``:
+    output -> link) and each motion's key; the old keys go first, so a key never vouches
+    for rows of another build."""
+    state.unlink(missing_ok=True)
+    for source, target in links.items():
+        _link(source, target)
+    write_atomic(state, json.dumps({"format": KNOWN_FORMAT, "motions": dict(sorted(keys.items()))},
+                                   separators=(",", ":")) + "\n")
 
 
 def _link(source: Path, target: Path) -> None:
@@ -248,11 +259,6 @@ def read_known_rows(layout: Layout) -> KnownRows:
 
 def write_known(layout: Layout, keys: dict[str, str]) -> None:
     """Keep each motion's key and the MOTION_TABLES just written for the next tables job
-    (local, never published): the tables as hard links (a copy where links fail), made
-    after the old keys are gone, so a key never vouches for rows of another build."""
-    layout.tables_state.unlink(missing_ok=True)
-    for name in MOTION_TABLES:
-        _link(layout.table(name), layout.known_table(name))
-    write_atomic(layout.tables_state, json.dumps({"format": KNOWN_FORMAT,
-                                                  "motions": dict(sorted(keys.items()))},
-                                                 separators=(",", ":")) + "\n")
+    (local, never published; hard links, a copy where links fail)."""
+    _keep(layout.tables_state, keys,
+          {layout.table(n): layout.known_table(n) for n in MOTION_TABLES})

@@ -154,7 +154,7 @@ def _row(name: str, seconds: float, cpu: float, cold: float, report: BuildReport
     written = f"{len(report.written)}" + (f" ({', '.join(sorted(report.written))})"
                                           if listed else "")
     return (f"| {name} | {seconds:.1f} | {cpu:.1f} | {seconds / cold:.3f} | {made} | "
-            f"{written} | {len(report.skipped)} | {files} | {size / 1e6:.1f} |")
+            f"{written} | {report.skipped} | {files} | {size / 1e6:.1f} |")
 
 
 def main(argv: Sequence[str] = (), pinning: str = "not pinned") -> int:

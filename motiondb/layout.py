@@ -25,7 +25,7 @@ once. A results folder holds::
     index/motiondb.duckdb            the DuckDB index
     model/                           the reference model's report and exports
     site/                            the static website
-    site.state.json                  the site build's state (what each file was made from)
+    site.state.sqlite                the site build's state (what each file was made from)
     planning.state.json              what planning found each motion reads, and when
     reports/privacy.state.json       the table files the gate found clean, and under what
     reports/tables.state.json        the key each motion's rows of the dataset tables came from

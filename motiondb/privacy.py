@@ -432,15 +432,14 @@ def _source_findings(gate: Gate, name: str, label: str, path: Path,
     else:
         table = pq.read_table(path, columns=wanted)
     findings = visibility_findings({name: table, **motions}, where, {name: label})
-    if name in ("files", "videos") and "sha256" in table.column_names:
-        for row in table.to_pylist():
-            if row.get("kind") == "video":
-                continue  # listed, not shipped: only the anonymised version is (videos)
-            withheld = gate.withheld.get(row["sha256"] or "")
-            if withheld:
-                listed = row.get("path") or row.get("video")
-                findings.append(Finding(f"{where}/{label}.parquet: {listed}", None,
-                                        f"publishes a copy of {withheld}"))
+    if name in ("files", "videos") and "sha256" in table.column_names and gate.withheld:
+        copies = pc.is_in(table["sha256"], pa.array(sorted(gate.withheld), pa.string()))
+        if "kind" in table.column_names:  # a video is listed, not shipped: only the
+            copies = pc.and_(copies, pc.not_equal(table["kind"], "video"))  # anonymised one is
+        for row in table.filter(pc.fill_null(copies, False)).to_pylist():
+            listed = row.get("path") or row.get("video")
+            findings.append(Finding(f"{where}/{label}.parquet: {listed}", None,
+                                    f"publishes a copy of {gate.withheld[row['sha256']]}"))
     return findings
 
 
@@ -495,8 +494,14 @@ def check_tables(gate: Gate, paths: Mapping[str, Sequence[str | Path]],
         motions = {"motions": pa.concat_tables(
             pq.read_table(p, columns=["motion_id", "data_visibility"])
             for p in paths["motions"])}
-    context = hashlib.sha256(repr((gate.identity(), sorted(
-        motions["motions"].to_pylist(), key=repr) if motions else None)).encode()).hexdigest()
+    sha = hashlib.sha256(gate.identity().encode())  # what every file's check depends on
+    if motions:
+        visible = motions["motions"].sort_by([("motion_id", "ascending"),
+                                              ("data_visibility", "ascending")])
+        for column in ("motion_id", "data_visibility"):
+            sha.update(b"\1" + "\0".join(
+                pc.fill_null(visible[column], "\1").to_pylist()).encode())
+    context = sha.hexdigest()
     clean_before = _read_state(state)
     clean_now = {}
     for name, files in sorted(paths.items()):

@@ -17,6 +17,6 @@ runs = {stage: read_records(inputs[stage]) for stage in SITE_STAGES}  # the batc
 report = build_site(site.parent, site, index=Path(inputs.index),
                     gate=load_gate(params.private, inputs.privacy), runs=runs)
 log.info("site: %d files written, %d made but unchanged, %d kept (inputs unchanged), %d removed",
-         len(report.written), len(report.unchanged), len(report.skipped), len(report.removed))
+         len(report.written), len(report.unchanged), report.skipped, len(report.removed))
 for motion_id, error in report.failed:
     log.error("FAILED motion page %s: %s", motion_id, error)

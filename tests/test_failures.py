@@ -186,9 +186,12 @@ def test_gate_stops_the_site_and_the_release(lab, tmp_path: Path) -> None:
         index.build_index(tables, load_tree(), target, check=lambda built: require_clean(
             gate.check_duckdb("index/motiondb.duckdb", built)))
     assert index.contents(target) == before  # the old index stays in place
-    with pytest.raises(PrivacyError, match=r"site/data/index\.js: contains subject s02's"):
+    page = copy / "site" / "motion" / "walk_00000.html"
+    before_page = page.read_bytes()
+    with pytest.raises(PrivacyError, match=r"site/motion/walk_00000\.html: contains subject s02"):
         build_site(copy, copy / "site", index=target, gate=gate, player=False,
                    tag_queries=False)
+    assert page.read_bytes() == before_page  # the page that would show it is not written
     with pytest.raises(PrivacyError) as caught:
         build_release(copy, raw, tmp_path / "release", part_max_mb=2000, date="2024-05-01")
     message = str(caught.value)

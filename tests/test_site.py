@@ -324,6 +324,9 @@ def test_rebuild_rewrites_only_the_changed_motion(workflow_results: Path,
                      if p.stat().st_mtime_ns != t)
     assert changed == sorted(second.written)
     assert set(changed) == {"motion/walk_fast.html", "data/index.js"}
+    # its player data are not made again: a comment or tag edit keeps them (no pinocchio)
+    assert (out / "data/motion/walk_fast.js").is_file()
+    assert "data/motion/walk_fast.js" not in {*second.written, *second.unchanged}
     assert "re-annotated" in (out / "motion" / "walk_fast.html").read_text(encoding="utf-8")
 
 

@@ -96,7 +96,7 @@ def _listing(site: Path, motion_id: str) -> set[str]:
 def test_nothing_changed_makes_nothing(results: Path) -> None:
     report = _build(results)
     assert report.written == report.unchanged == report.removed == ()
-    assert set(report.skipped) == set(_files(results / "site"))
+    assert report.skipped == len(_files(results / "site"))
 
 
 def test_one_motion_changed_makes_only_the_pages_that_show_it(results: Path,
@@ -148,14 +148,14 @@ def test_a_template_change_makes_every_page(results: Path, tmp_path: Path) -> No
     report = _build(results, templates=templates)
     pages = {p for p in _files(results / "site") if p.endswith(".html")}
     assert pages <= set(report.written) and len(pages) > MOTIONS
-    assert all(not p.endswith(".html") for p in report.skipped)
+    assert report.skipped == len(_files(results / "site")) - len(_made(report))
     _as_cold(results, tmp_path, templates=templates)
 
 
 def test_a_changed_gate_checks_every_file_again(results: Path, tmp_path: Path) -> None:
     gate = Gate(private_values_of("s999", {"name": "Quentin Zyxwab"}))
     report = _build(results, gate=gate)
-    assert report.skipped == () and set(report.unchanged) == set(_files(results / "site"))
+    assert report.skipped == 0 and set(report.unchanged) == set(_files(results / "site"))
     assert _build(results, gate=gate).written == ()
 
 
@@ -167,6 +167,14 @@ def test_files_removed_or_edited_by_hand_are_made_again(results: Path, tmp_path:
     report = _build(results)
     assert set(report.written) == {"index.html", "tree.html"}
     assert report.removed == ("stray.html",)
+    _as_cold(results, tmp_path)
+
+
+def test_an_unreadable_state_makes_every_file_again(results: Path, tmp_path: Path) -> None:
+    state_path(results / "site").write_bytes(b"not an SQLite database")
+    report = _build(results)
+    assert report.skipped == 0 and _made(report) == set(_files(results / "site"))
+    assert _build(results).skipped == len(_files(results / "site"))  # a new state was kept
     _as_cold(results, tmp_path)
 
 
@@ -207,7 +215,7 @@ def test_a_motion_with_unchanged_runs_is_kept_whole(results: Path, tmp_path: Pat
     assert not _made(_build(results, runs=_runs(motions)))  # records each motion's group
     notes.write_text("a new result file")
     kept = _build(results, runs=_runs(motions))
-    assert page in kept.skipped and not _made(kept)  # its result folder was not looked at
+    assert not _made(kept)  # its result folder was not looked at
     assert page in _made(_build(results))  # without records it is
     notes.write_text("the result file changed")
     changed = _build(results, runs=_runs(motions, changed=motion))

@@ -14,9 +14,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from motiondb.db import tables
+from motiondb.db import parts, tables
 from motiondb.files import sha256
-from motiondb.jobs import tables as parts
+from motiondb.jobs import tables as part_jobs
 from motiondb.jobs.batches import read_records
 from motiondb.layout import PARTITIONED, STAGES, Layout
 
@@ -41,7 +41,7 @@ def test_parts_hold_the_rows_in_groups_of_bounded_size(tmp_path: Path, group: in
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(parts, "GROUP_ROWS", group)
     motions = [_com_rows(f"m{k:02d}", frames) for k, frames in enumerate((3, 5, 0, 11, 2))]
-    part = parts._Part("com", tmp_path / "com" / "b0.parquet")
+    part = parts.PartWriter("com", tmp_path / "com" / "b0.parquet")
     for rows in motions:
         part.add(rows)
     part.close()
@@ -75,12 +75,12 @@ def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path,
     motions = tuple(read_records([layout.batch_record("ingest", batch)]))
     record = tmp_path / "record.json"
     assert _parts(results, batch) == _parts(workflow_results, batch)
-    assert len(motions) > 1 and parts.write_parts(layout, batch, motions, record,
+    assert len(motions) > 1 and part_jobs.write_parts(layout, batch, motions, record,
                                                   _runs(results, batch))[1] == len(motions)
     assert _parts(results, batch) == _parts(workflow_results, batch)  # the workflow's parts
     shutil.rmtree(results / "reports" / "parts.known")  # cold
     monkeypatch.setattr(parts, "GROUP_ROWS", 5000)  # motions span several row groups
-    assert parts.write_parts(layout, batch, motions, record, _runs(results, batch))[1] == 0
+    assert part_jobs.write_parts(layout, batch, motions, record, _runs(results, batch))[1] == 0
     cold = _parts(results, batch)
     groups = pq.ParquetFile(layout.table_part("markers", batch))
     ids = [groups.read_row_group(g, columns=["motion_id"])["motion_id"]
@@ -88,12 +88,13 @@ def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path,
     assert any(a[-1] == b[0] for a, b in pairwise(ids))  # a motion across two groups
     read: list[str] = []
     original = pq.read_table
-    monkeypatch.setattr(parts.pq, "read_table",
+    monkeypatch.setattr(part_jobs.pq, "read_table",
                         lambda path, *a, **k: read.append(Path(path).parent.name)
                         or original(path, *a, **k))
     for name in PARTITIONED:
         layout.table_part(name, batch).unlink()  # as Snakemake does before the job
-    unreadable, reused = parts.write_parts(layout, batch, motions, record, _runs(results, batch))
+    unreadable, reused = part_jobs.write_parts(layout, batch, motions, record,
+                                               _runs(results, batch))
     assert (unreadable, reused, read) == ([], len(motions), [])
     assert _parts(results, batch) == cold
     edited = motions[len(motions) // 2]
@@ -102,9 +103,9 @@ def test_a_part_job_reuses_the_rows_of_unchanged_motions(workflow_results: Path,
     runs = _runs(results, batch)
     runs["analysis"][edited] = replace(runs["analysis"][edited], outputs={
         **runs["analysis"][edited].outputs, "com.parquet": sha256(com)})
-    assert parts.write_parts(layout, batch, motions, record, runs) == ([], len(motions) - 1)
+    assert part_jobs.write_parts(layout, batch, motions, record, runs) == ([], len(motions) - 1)
     assert set(read) == {edited}
     warm = _parts(results, batch)
     shutil.rmtree(results / "reports" / "parts.known")
-    parts.write_parts(layout, batch, motions, record, runs)  # cold: no known parts
+    part_jobs.write_parts(layout, batch, motions, record, runs)  # cold: no known parts
     assert _parts(results, batch) == warm != cold

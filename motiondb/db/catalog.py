@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.compute as pc
+import pyarrow.parquet as pq
 
 from motiondb.db import tables
+from motiondb.db.parts import PartReader, PartWriter
 from motiondb.errors import InputError
 from motiondb.jobs.batches import MotionRun, fingerprint
 from motiondb.layout import (
@@ -229,16 +230,27 @@ MOTION_TABLES = METADATA_TABLES[METADATA_TABLES.index("motions"):]
 
 @dataclass(frozen=True)
 class KnownRows:
-    """What the last build made: each motion's key (:func:`motion_key`) and its tables of the
-    MOTION_TABLES (table name -> table, rows in motion order)."""
+    """What the last build made: each motion's key (:func:`motion_key`) and its files of the
+    MOTION_TABLES (table name -> file, rows in motion order), read a row group at a time."""
 
     keys: Mapping[str, str] = field(default_factory=dict)
-    tables: Mapping[str, pa.Table] = field(default_factory=dict)
+    files: Mapping[str, Path] = field(default_factory=dict)
+
+    def readers(self) -> dict[str, PartReader]:
+        """A reader of each known table; none when one is missing, unreadable or of other
+        columns (every motion is built again)."""
+        if not set(MOTION_TABLES) <= set(self.files):
+            return {}
+        try:
+            return {name: PartReader(self.files[name], tables.TABLES[name].schema)
+                    for name in MOTION_TABLES}
+        except (OSError, ValueError, pa.ArrowException):
+            return {}
 
 
-def known_rows(keys: Mapping[str, str], built: Mapping[str, pa.Table]) -> KnownRows:
-    """The last build's MOTION_TABLES ``built`` with its ``keys``."""
-    return KnownRows(dict(keys), {name: built[name] for name in MOTION_TABLES})
+def known_rows(keys: Mapping[str, str], files: Mapping[str, Path]) -> KnownRows:
+    """The last build's keys with its files of the MOTION_TABLES."""
+    return KnownRows(dict(keys), {name: Path(files[name]) for name in MOTION_TABLES})
 
 
 def motion_key(motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
@@ -252,6 +264,9 @@ def motion_key(motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],
                         description.comment], unreadable)
 
 
+FLUSH_MOTIONS = 1000  # motions built again whose rows are made Arrow tables at once
+
+
 def build_tables(
     raw_root: str | Path,
     results_root: str | Path,
@@ -261,20 +276,22 @@ def build_tables(
     unreadable: Mapping[str, str],
     fit_summary: pa.Table,
     tree: Tree,
+    paths: Mapping[str, str | Path],
     known: KnownRows | None = None,
 ) -> tuple[dict[str, pa.Table], list[dict], dict[str, str]]:
-    """The dataset tables made from metadata (METADATA_TABLES and fit_quality) and the list of
-    failures (motion id or None, stage, error).
+    """Write the MOTION_TABLES to ``paths`` (table name -> file); return the other dataset
+    tables made from metadata (METADATA_TABLES and fit_quality), the list of failures (motion
+    id or None, stage, error) and each motion's key.
 
     ``runs`` maps each per-motion stage to its motions' runs (the batch records); the motions
     are ingestion's. ``descriptions``: the motions' tags and comments (a motion without one is
-    that motion's failure). ``unreadable``: motions whose per-motion tables the part jobs could not
-    read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
+    that motion's failure). ``unreadable``: motions whose per-motion tables the part jobs could
+    not read back (their failure); ``fit_summary``: the partitioned table of fit summaries. A
     motion whose manifest or statuses cannot be read back is that motion's failure; the others
     are unaffected. ``known``: the last build's rows, reused for each motion whose key is
-    unchanged (its files are not read again; its rows are taken from the known tables as they
-    are). Returns the tables, the failures and each motion's key. Memory: the metadata rows of
-    all motions as Arrow tables (Python rows only of the motions built again), no frame data.
+    unchanged (its files are not read again; its rows are copied as they are). Memory: a row
+    group per table and the rows of at most FLUSH_MOTIONS motions built again, whatever the
+    number of motions; no frame data.
     """
     raw_root, layout = Path(raw_root), Layout(results_root)
     definitions = definition_files(raw_root)  # as the loader lists them
@@ -293,37 +310,65 @@ def build_tables(
             failures.append({"motion_id": None, "stage": "metadata", "error": str(exc)})
     out = _metadata_tables(info, subjects, objects)
     known = known or KnownRows()
-    collected: dict[str, list[dict]] = {}
-    keys, kept = {}, []
-    for motion_id in sorted(runs[STAGES[0]]):
-        description = descriptions.get(motion_id) or Description(
-            motion_id, "failed", "no description was recorded: rerun the workflow")
-        key = keys[motion_id] = motion_key(motion_id, runs, description,
-                                           unreadable.get(motion_id))
-        if known.keys.get(motion_id) == key and set(MOTION_TABLES) <= set(known.tables):
-            kept.append(motion_id)
-            continue
-        for name, table_rows in _built_rows(layout, motion_id, runs, description,
-                                            unreadable).items():
-            collected.setdefault(name, []).extend(table_rows)
-    for name in MOTION_TABLES:
-        out[name] = _merged(known.tables.get(name), kept, _rows(name, collected.get(name, [])))
-    stages = out["motion_stages"].filter(pc.equal(out["motion_stages"]["status"], "failed"))
-    failures += [{"motion_id": r["motion_id"], "stage": r["stage"], "error": r["error"]}
-                 for r in stages.select(["motion_id", "stage", "error"]).to_pylist()]
-    out["fit_quality"] = fit_quality(fit_summary, out["motion_tags"], tree)
+    keys = _write_motion_tables(layout, runs, descriptions, unreadable, known,
+                                {name: Path(paths[name]) for name in MOTION_TABLES})
+    stages = pq.read_table(paths["motion_stages"], columns=["motion_id", "stage", "error"],
+                           filters=[("status", "=", "failed")])
+    failures += stages.to_pylist()
+    out["fit_quality"] = fit_quality(
+        fit_summary, pq.read_table(paths["motion_tags"], columns=["motion_id", "node_id"]), tree)
     return out, failures, keys
 
 
-def _merged(known: pa.Table | None, kept: Sequence[str], built: pa.Table) -> pa.Table:
-    """The ``known`` rows of the ``kept`` motions with the rows ``built`` again, in motion
-    order (a stable sort: each motion's rows keep their order), as a cold build has them."""
-    if known is None or not kept:
-        return built
-    rows = known.filter(pc.is_in(known["motion_id"], pa.array(kept, pa.string())))
-    merged = pa.concat_tables([rows.cast(built.schema), built])
-    order = pc.sort_indices(merged["motion_id"])  # stable
-    return merged.take(order).combine_chunks()
+def _write_motion_tables(layout: Layout, runs: Mapping[str, Mapping[str, MotionRun]],
+                         descriptions: Mapping[str, Description],
+                         unreadable: Mapping[str, str], known: KnownRows,
+                         paths: Mapping[str, Path]) -> dict[str, str]:
+    """Write the MOTION_TABLES motion by motion (known rows where a motion's key is the
+    known one); each motion's key."""
+    readers = known.readers()
+    writers = {name: PartWriter(name, path) for name, path in paths.items()}
+    pending: dict[str, list[dict]] = {name: [] for name in paths}
+    keys, held = {}, 0
+
+    def flush() -> None:
+        for name, rows in pending.items():
+            if rows:
+                writers[name].add(_rows(name, rows))
+                rows.clear()
+
+    try:
+        for motion_id in sorted(runs[STAGES[0]]):
+            description = descriptions.get(motion_id) or Description(
+                motion_id, "failed", "no description was recorded: rerun the workflow")
+            key = keys[motion_id] = motion_key(motion_id, runs, description,
+                                               unreadable.get(motion_id))
+            if readers and known.keys.get(motion_id) == key:
+                try:
+                    rows = {name: readers[name].rows(motion_id) for name in paths}
+                except (OSError, ValueError, pa.ArrowException):
+                    readers = {}  # a damaged known table: this motion and the rest are built
+                else:
+                    flush()
+                    held = 0
+                    for name, table in rows.items():
+                        writers[name].add(table)
+                    continue
+            for name, table_rows in _built_rows(layout, motion_id, runs, description,
+                                                unreadable).items():
+                pending[name].extend(table_rows)
+            held += 1
+            if held >= FLUSH_MOTIONS:
+                flush()
+                held = 0
+        flush()
+    except BaseException:
+        for writer in writers.values():
+            writer.discard()
+        raise
+    for writer in writers.values():
+        writer.close()
+    return keys
 
 
 def _built_rows(layout: Layout, motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],

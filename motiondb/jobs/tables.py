@@ -1,6 +1,7 @@
 """A batch's parts of the partitioned dataset tables: every per-motion table of the batch's
-motions, public rows only, read motion by motion and written in row groups of GROUP_ROWS rows
-(memory: one motion's tables and one row group per table, whatever the motion count).
+motions, public rows only, read motion by motion and written in row groups
+(:mod:`motiondb.db.parts`; memory: one motion's tables and one row group per table, whatever
+the motion count).
 
 A motion whose per-motion tables cannot be read back contributes no rows; the part's record
 (``batches/tables/<batch>.json``) names it, and the tables rule makes it that motion's failure.
@@ -21,6 +22,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db import tables
 from motiondb.db.catalog import MOTION_TABLES, KnownRows, known_rows
+from motiondb.db.parts import PartReader, PartWriter
 from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.jobs.batches import MotionRun, fingerprint
@@ -40,75 +42,6 @@ def public_rows(name: str, table: pa.Table, visibility: str | None) -> pa.Table:
     return table if visibility == "public" else table.slice(0, 0)
 
 
-GROUP_ROWS = 131_072  # rows per row group of a part: readers pay per group, writers hold one
-
-
-class _Part:
-    """One table's part, written row group by row group (GROUP_ROWS rows, the last fewer) into
-    a temporary file beside it; motions' rows are held until a group is full."""
-
-    def __init__(self, name: str, path: Path) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-        os.close(fd)
-        self.name, self.path, self.tmp = name, path, Path(tmp)
-        self.schema = tables.TABLES[name].schema
-        self.writer = pq.ParquetWriter(tmp, self.schema, compression="zstd",
-                                       write_statistics=True)
-        self.pending: list[pa.Table] = []
-        self.rows = 0
-
-    def add(self, table: pa.Table) -> None:
-        if table.num_rows:
-            self.pending.append(table.cast(self.schema))
-            self.rows += table.num_rows
-        if self.rows >= GROUP_ROWS:
-            self._flush(GROUP_ROWS)
-
-    def _flush(self, rows: int) -> None:
-        """Write the held rows as groups of ``rows`` rows; keep the rest of a group held."""
-        held = pa.concat_tables(self.pending)
-        whole = held.num_rows - held.num_rows % rows
-        if whole:
-            self.writer.write_table(held.slice(0, whole), row_group_size=rows)
-        self.pending = [held.slice(whole)] if whole < held.num_rows else []
-        self.rows = held.num_rows - whole
-
-    def close(self) -> None:
-        if self.rows:
-            self._flush(self.rows)
-        self.writer.close()  # an empty part still has the schema
-        os.chmod(self.tmp, 0o644)
-        os.replace(self.tmp, self.path)
-
-    def discard(self) -> None:
-        self.writer.close()
-        self.tmp.unlink(missing_ok=True)
-
-
-class _KnownPart:
-    """The last build's part of a table (its own link: Snakemake removes the job's outputs
-    before it runs), read a row group at a time, in motion order."""
-
-    def __init__(self, path: Path, schema: pa.Schema) -> None:
-        self.file = pq.ParquetFile(path)
-        if not self.file.schema_arrow.equals(schema, check_metadata=False):
-            raise ValueError(f"{path}: made with other columns")
-        self.group, self.held = 0, self.file.schema_arrow.empty_table()
-
-    def rows(self, motion_id: str) -> pa.Table:
-        """The motion's rows (motions before it are passed over; parts hold motions in id
-        order, so at most two row groups are held)."""
-        while self.group < self.file.num_row_groups and (
-                not self.held.num_rows or self.held["motion_id"][-1].as_py() <= motion_id):
-            self.held = pa.concat_tables([self.held, self.file.read_row_group(self.group)])
-            self.group += 1
-        ids = self.held["motion_id"]
-        found = self.held.filter(pc.equal(ids, motion_id))
-        self.held = self.held.filter(pc.greater(ids, motion_id))
-        return found
-
-
 def part_key(runs: Mapping[str, Mapping[str, MotionRun]], motion_id: str) -> str | None:
     """What a motion's rows of the parts are made from: its manifest (visibility) and each of
     its per-motion tables, by SHA-256 as the stages recorded them; None when a stage has no
@@ -121,14 +54,14 @@ def part_key(runs: Mapping[str, Mapping[str, MotionRun]], motion_id: str) -> str
         return None
 
 
-def _known_parts(layout: Layout, batch: str) -> tuple[dict[str, str], dict[str, _KnownPart]]:
+def _known_parts(layout: Layout, batch: str) -> tuple[dict[str, str], dict[str, PartReader]]:
     """The last part job's keys and parts of the batch; none when any is missing, unreadable
     or of other columns (every motion is read again)."""
     try:
         doc = json.loads(layout.known_parts_state(batch).read_text(encoding="utf-8"))
         if doc.get("format") != KNOWN_FORMAT:
             return {}, {}
-        return doc["motions"], {name: _KnownPart(layout.known_part(name, batch),
+        return doc["motions"], {name: PartReader(layout.known_part(name, batch),
                                                  tables.TABLES[name].schema)
                                 for name in PARTITIONED}
     except (OSError, ValueError, KeyError, TypeError, pa.ArrowException):
@@ -141,7 +74,7 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
     whose results cannot be read back ({motion_id, error}) and how many motions' rows came
     from the last parts (those whose :func:`part_key` is unchanged, streamed: memory of two
     row groups per table)."""
-    parts = {name: _Part(name, layout.table_part(name, batch)) for name in PARTITIONED}
+    parts = {name: PartWriter(name, layout.table_part(name, batch)) for name in PARTITIONED}
     roots = ((layout.root, DERIVED_PREFIX),)
     known_keys, known = _known_parts(layout, batch)
     keys, unreadable, reused = {}, [], 0
@@ -242,18 +175,14 @@ def remove_stale_parts(layout: Layout, batches: Sequence[str]) -> list[Path]:
 
 def read_known_rows(layout: Layout) -> KnownRows:
     """What the last tables job made (motiondb.db.catalog.KnownRows): its keys and its tables
-    of motion rows; nothing when either is missing, unreadable or of other columns (every
-    motion is read)."""
+    of motion rows; nothing when the keys are missing or unreadable (every motion is read;
+    tables that cannot be read are :meth:`KnownRows.readers`' concern)."""
     try:
         doc = json.loads(layout.tables_state.read_text(encoding="utf-8"))
         if doc.get("format") != KNOWN_FORMAT:
             return KnownRows()
-        built = {name: pq.read_table(layout.known_table(name)) for name in MOTION_TABLES}
-        if any(not table.schema.equals(tables.TABLES[name].schema, check_metadata=False)
-               for name, table in built.items()):
-            return KnownRows()  # made by a MotionDB whose tables had other columns
-        return known_rows(doc["motions"], built)
-    except (OSError, ValueError, KeyError, TypeError, pa.ArrowException):
+        return known_rows(doc["motions"], {n: layout.known_table(n) for n in MOTION_TABLES})
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return KnownRows()
 
 

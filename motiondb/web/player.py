@@ -14,7 +14,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pinocchio as pin
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -24,6 +23,7 @@ from motiondb.body.kinematics import Kinematics, build
 from motiondb.body.model import ROOT_JOINTS
 from motiondb.db import tables
 from motiondb.recon.calibration import subject_model
+from motiondb.web.columns import categories, read_columns
 
 PLAYER_FPS = 25.0
 
@@ -40,13 +40,6 @@ def _mm(values: np.ndarray) -> list:
     out = np.where(finite, flat, 0.0).astype(np.int64).astype(object)
     out[~finite] = None
     return out.tolist()
-
-
-def categories(values: np.ndarray) -> tuple[list, np.ndarray]:
-    """The distinct values of a column in sorted order and each row's index into them
-    (hashing: no Python comparison per row; a missing value gets -1)."""
-    codes, distinct = pd.factorize(values, sort=True)
-    return distinct.tolist(), codes
 
 
 def _text_codes(column: pa.ChunkedArray) -> tuple[list[str], np.ndarray]:
@@ -108,14 +101,6 @@ def skeleton(kin: Kinematics, q: np.ndarray,
         pin.framesForwardKinematics(kin.model, data, config)
         positions[row] = [data.oMf[f].translation for f in frames]
     return names, bones, positions
-
-
-def read_columns(path: Path) -> dict[str, np.ndarray] | None:
-    """A Parquet file's columns as NumPy arrays, or None when the file does not exist."""
-    if not path.exists():
-        return None
-    table = pq.read_table(path)
-    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
 
 
 def player_payload(

@@ -15,6 +15,7 @@ pages that show it and the search index only, and the result is always a cold bu
 from __future__ import annotations
 
 import filecmp
+import itertools
 import logging
 import os
 import shutil
@@ -22,6 +23,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from stat import S_ISREG
 from typing import Any, TypeVar
 
 import duckdb
@@ -41,15 +43,18 @@ from motiondb.layout import RAW_PREFIX, SITE_STAGES, TABLES, Layout
 from motiondb.manifest import read_manifest_files
 from motiondb.privacy import Gate, PrivacyError, require_clean
 from motiondb.resources import PROJECT_ROOT, SITE_DIR
+from motiondb.taxonomy import Tree
+from motiondb.web.columns import categories, read_columns
 from motiondb.web.examples import SQL_EXAMPLES, SqlExample, read_tables, run_sql_examples
-from motiondb.web.player import categories, player_payload, read_columns
 from motiondb.web.plots import Series, line_chart
 from motiondb.web.records import (
+    Catalog,
     dataset_info,
     describe,
     load_catalog,
     motion_records,
     read_table,
+    search_entry,
     search_index,
     tag_counts,
 )
@@ -60,8 +65,8 @@ from motiondb.web.state import (
     digest,
     files_digest,
     listing,
-    load_state,
-    save_state,
+    names,
+    open_state,
 )
 
 log = logging.getLogger(__name__)
@@ -76,93 +81,102 @@ ARM_JOINTS = ("LSx", "RSx", "LEx", "REx")
 
 @dataclass
 class SiteWriter:
-    """Writes files below ``root`` only when their bytes change; remembers what it produced.
+    """Writes files below ``root`` only when their bytes change, and records them in
+    ``state`` (this build's view of the state database).
 
     Every file passes the privacy ``gate`` first: a finding raises
-    :class:`~motiondb.privacy.PrivacyError` and the file is not written. A file written with a
-    key is recorded in ``state``; :meth:`kept` keeps a file whose key is the one ``previous``
-    (the last build's state) recorded, when it is still as that build left it."""
+    :class:`~motiondb.privacy.PrivacyError` and the file is not written. :meth:`kept` keeps a
+    file whose key is the one the last build recorded, when it is still as that build left it;
+    ``skipped`` counts the files kept so."""
 
     root: Path
+    state: State
     gate: Gate = field(default_factory=Gate)
-    previous: State = field(default_factory=State)
     written: list[str] = field(default_factory=list)
     unchanged: list[str] = field(default_factory=list)
-    skipped: list[str] = field(default_factory=list)
-    produced: set[str] = field(default_factory=set)
-    state: State = field(default_factory=State)
+    skipped: int = 0
 
     def __post_init__(self) -> None:
-        self.existing = listing(self.root)
         self.gate_identity = self.gate.identity()
+        self._since_group: set[str] = set()  # recorded with a key since the last group
+        self._prefix = f"{self.root}{os.sep}"
+
+    def _as_left(self, relative: str, entry: Entry) -> bool:
+        try:
+            stat = os.lstat(self._prefix + relative)
+        except OSError:
+            return False
+        return (stat.st_size, stat.st_mtime_ns) == (entry.size, entry.mtime_ns)
 
     def kept(self, key: str, relative: str, *companions: str) -> bool:
         """Whether ``relative`` was made from ``key`` by the last build and is as it left it,
         and so are those of ``companions`` that build made from ``key``: then all of them are
         kept (neither made nor written) and True is returned."""
-        before = self.previous.files
+        before = self.state.entries((relative, *companions))
         made = [r for r in (relative, *companions)
                 if (e := before.get(r)) is not None and e.key == key]
-        if not made or made[0] != relative or any(
-                self.existing.get(r) != (before[r].size, before[r].mtime_ns) for r in made):
+        if not made or made[0] != relative or not all(self._as_left(r, before[r])
+                                                      for r in made):
             return False
-        for name in made:
-            self.produced.add(name)
-            self.state.files[name] = before[name]
-            self.skipped.append(name)
+        self.state.keep(made)
+        self._since_group.update(made)
+        self.skipped += len(made)
         return True
 
     def kept_group(self, name: str, key: str) -> bool:
         """Whether the files the last build recorded as group ``name`` made from ``key``
         (:meth:`record_group`) are all as it left them: then they are kept (neither made nor
-        written; the group's memo too) and True is returned. Checks no file's own key, so a
-        group's key must cover everything its files are made from."""
-        known = self.previous.memo.get(name)
+        written) and True is returned. Checks no file's own key, so a group's key must cover
+        everything its files are made from."""
+        known = self.state.memo(name)
         if known is None or known[0] != key:
             return False
-        before, names = self.previous.files, known[1]
-        if any((e := before.get(r)) is None or self.existing.get(r) != (e.size, e.mtime_ns)
-               for r in names):
+        members = self.state.group(name)
+        if set(members) != set(known[1]) or not all(self._as_left(r, e)
+                                                    for r, e in members.items()):
             return False
-        for relative in names:
-            self.produced.add(relative)
-            self.state.files[relative] = before[relative]
-        self.skipped.extend(names)
-        self.state.memo[name] = known
+        self.state.keep_memo(name)
+        self.skipped += len(members)
         return True
 
     def record_group(self, name: str, key: str, names: Sequence[str]) -> None:
-        """Record those of ``names`` that this build recorded with their keys as group
-        ``name`` made from ``key`` (none when the first, the group's main file, is not)."""
-        if names and names[0] in self.state.files:
-            self.state.memo[name] = (key, sorted({r for r in names if r in self.state.files}))
+        """Record those of ``names`` that were recorded with their keys since the last group
+        as group ``name`` made from ``key`` (none when the first, the group's main file, was
+        not)."""
+        members = sorted({r for r in names if r in self._since_group})
+        if names and names[0] in self._since_group:
+            self.state.set_group(name, members)
+            self.state.set_memo(name, key, members)
+        self._since_group.clear()
 
     def keep_memo(self, name: str) -> None:
         """Keep the value the last build derived under ``name`` (of a group kept whole)."""
-        if name in self.previous.memo:
-            self.state.memo[name] = self.previous.memo[name]
+        self.state.keep_memo(name)
 
     def remember(self, name: str, key: str, derive: Callable[[], T]) -> T:
         """``derive()`` (a JSON value), or the value the last build derived under ``name``
         from inputs with the same ``key``."""
-        known = self.previous.memo.get(name)
-        value = known[1] if known is not None and known[0] == key else derive()
-        self.state.memo[name] = (key, value)
+        known = self.state.memo(name)
+        if known is not None and known[0] == key:
+            self.state.keep_memo(name)
+            return known[1]
+        value = derive()
+        self.state.set_memo(name, key, value)
         return value
 
     def _record(self, relative: str, target: Path, key: str | None) -> None:
+        stat = target.stat()
+        self.state.record(relative, Entry(key, stat.st_size, stat.st_mtime_ns))
         if key is not None:
-            stat = target.stat()
-            self.state.files[relative] = Entry(key, stat.st_size, stat.st_mtime_ns)
+            self._since_group.add(relative)
 
     def write(self, relative: str, content: str | bytes, key: str | None = None) -> None:
         """Write ``content`` to ``root/relative`` unless the file already holds exactly it;
-        record it as made from ``key`` (none: not recorded, made again by the next build)."""
+        record it as made from ``key`` (none: made again by the next build)."""
         data = content.encode() if isinstance(content, str) else content
         require_clean(self.gate.check_bytes(f"site/{relative}", data))
         target = self.root / relative
-        self.produced.add(relative)
-        if self.existing.get(relative, (-1, 0))[0] == len(data) and target.read_bytes() == data:
+        if _size(target) == len(data) and target.read_bytes() == data:
             self.unchanged.append(relative)
         else:
             write_atomic(target, data)
@@ -180,8 +194,7 @@ class SiteWriter:
             return key
         require_clean(self.gate.check_file(f"site/{relative}", source))
         target = self.root / relative
-        self.produced.add(relative)
-        if relative in self.existing and filecmp.cmp(source, target, shallow=False):
+        if _size(target) is not None and filecmp.cmp(source, target, shallow=False):
             self.unchanged.append(relative)
         else:
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -199,9 +212,9 @@ class SiteWriter:
         return key
 
     def prune(self) -> list[str]:
-        """Delete the files below ``root`` that this build did not produce (and the folders
-        that leaves empty)."""
-        removed = sorted(r for r in self.existing if r not in self.produced)
+        """Delete the files below ``root`` that this build neither made nor kept (and the
+        folders that leaves empty); their names."""
+        removed = self.state.stale(names(self.root))
         folders = set()
         for relative in removed:
             (self.root / relative).unlink(missing_ok=True)
@@ -211,6 +224,15 @@ class SiteWriter:
             if folder.parts and path.is_dir() and not any(path.iterdir()):
                 path.rmdir()
         return removed
+
+
+def _size(path: Path) -> int | None:
+    """The size of a regular file (None when there is none: missing, a folder or a link)."""
+    try:
+        stat = os.lstat(path)
+    except OSError:
+        return None
+    return stat.st_size if S_ISREG(stat.st_mode) else None
 
 
 _DICT_ATTRIBUTES = frozenset(dir(dict))
@@ -489,19 +511,19 @@ def tag_query_examples(con: duckdb.DuckDBPyConnection) -> list[dict]:
 
 @dataclass(frozen=True)
 class BuildReport:
-    """What a build did: files written, made but left unchanged (same bytes), kept without
-    being made (their keys had not changed) and removed; motions that failed."""
+    """What a build did: files written, made but left unchanged (same bytes), the number kept
+    without being made (their keys had not changed) and removed; motions that failed."""
 
     written: tuple[str, ...]
     unchanged: tuple[str, ...]
-    skipped: tuple[str, ...]
+    skipped: int
     removed: tuple[str, ...]
     failed: tuple[tuple[str, str], ...]
 
 
 def state_path(out: Path) -> Path:
     """The build state of the site folder ``out``: a file beside it, so never published."""
-    return out.with_name(f"{out.name}.state.json")
+    return out.with_name(f"{out.name}.state.sqlite")
 
 
 def build_identity(templates: Path, gate: Gate, **values: object) -> str:
@@ -558,13 +580,17 @@ def one_down(fragment: str) -> Markup:
 
 
 class _Rendered(dict):
-    """Markup by id (of a motion's list row, a tag's link), each rendered when first used."""
+    """Markup by id (of a motion's list row, a tag's link), each rendered when first used;
+    at most ``limit`` are held (the oldest are made again when used again)."""
 
-    def __init__(self, render: Callable[[str], str]) -> None:
+    def __init__(self, render: Callable[[str], str], limit: int = 20_000) -> None:
         super().__init__()
-        self.render = render
+        self.render, self.limit = render, limit
 
     def __missing__(self, key: str) -> str:
+        if len(self) >= self.limit:
+            for old in list(itertools.islice(self, self.limit // 2)):
+                del self[old]
         markup = self[key] = self.render(key)
         return markup
 
@@ -603,7 +629,6 @@ def build_site(
     rebuild.
     """
     results_root, out = Path(results_root), Path(out)
-    layout = Layout(results_root)
     if not three_js.is_file():
         raise InputError(three_js, "three.js not found: run `npm ci --prefix site` (make setup)")
     catalog = load_catalog(results_root / "tables",
@@ -612,186 +637,246 @@ def build_site(
         tree = index_tree(con)
         errors = fit_errors(con)
         tags = tag_query_examples(con) if tag_queries else []
-    if set(errors) != {m["motion_id"] for m in catalog.table("motions")}:
+    if set(errors) != set(catalog.arrow("motions").column("motion_id").to_pylist()):
         raise InputError(index, "the index holds other motions than the tables: rebuild it")
-    info = dataset_info(catalog)
-    records = motion_records(catalog, tree, errors)
-    counts = tag_counts(records, tree)
-    env = environment(templates)
-    identity = build_identity(templates, gate, dataset=info, tree=[repr(n) for n in tree.nodes],
-                              player=player, page_size=PAGE_SIZE)
-    writer = SiteWriter(out, gate, load_state(state_path(out)))
-    sql = sql_results(writer, layout, index, identity)
-    nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
-                    "depth": tree.depth(n.id), "description": n.description} for n in tree.nodes}
-    counted = {k: {**node, "count": counts[k]} for k, node in nodes.items()}
-    digests = {r["motion_id"]: digest(r) for r in records}
-    by_id = {r["motion_id"]: r for r in records}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open_state(state_path(out)) as state:
+        site = _Site(results_root, out, index, gate, catalog, tree, errors, tags,
+                     SiteWriter(out, state, gate), templates=templates, player=player)
+        site.common(three_js, static)
+        failed = site.motion_pages(runs)
+        site.lists()
+        removed = site.writer.prune()
+    return BuildReport(tuple(site.writer.written), tuple(site.writer.unchanged),
+                       site.writer.skipped, tuple(removed), tuple(failed))
 
-    macros = env.get_template("_macros.html").module
-    # each tag's link and motion's list row rendered once (pages are 0 or 1 folder deep)
-    link = _Rendered(lambda t: macros.tag_link(nodes[t], ""))
-    links = {0: link, 1: _Rendered(lambda t: one_down(link[t]))}
-    top = _Rendered(lambda m: macros.motion_row(by_id[m], link, ""))
-    rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
 
-    def page(relative: str, template: str, key: str | None, **context: object) -> None:
+class _Site:
+    """One build of the site (:func:`build_site`): its inputs, what the motion pages found
+    out about the motions (digests, list memberships, totals) and the writer."""
+
+    def __init__(self, results_root: Path, out: Path, index: Path, gate: Gate,
+                 catalog: Catalog, tree: Tree, errors: Mapping[str, float | None],
+                 tags: list[dict], writer: SiteWriter, *, templates: Path,
+                 player: bool) -> None:
+        self.layout, self.index = Layout(results_root), index
+        self.catalog, self.tree = catalog, tree
+        self.tags, self.writer, self.player = tags, writer, player
+        self.info = dataset_info(catalog)
+        self.records = motion_records(catalog, tree, errors)
+        self.counts = tag_counts(self.records, tree)
+        self.env = environment(templates)
+        self.identity = build_identity(templates, gate, dataset=self.info,
+                                       tree=[repr(n) for n in tree.nodes], player=player,
+                                       page_size=PAGE_SIZE)
+        self.nodes = {n.id: {"id": n.id, "label": n.label, "path": tree.path(n.id),
+                             "depth": tree.depth(n.id), "description": n.description}
+                      for n in tree.nodes}
+        self.counted = {k: {**node, "count": self.counts[k]} for k, node in self.nodes.items()}
+        self.position = {n.id: k for k, n in enumerate(tree.nodes)}
+        self.subjects = {s["subject_id"]: s for s in catalog.table("subjects")}
+        self.objects = {o["object_id"]: o for o in catalog.table("objects")}
+        # what the motion pages find out, for the list pages
+        self.digests: dict[str, str] = {}
+        self.search: list[dict] = []
+        self.by_subject: dict[str, list[str]] = {k: [] for k in self.subjects}
+        self.by_object: dict[str, list[str]] = {k: [] for k in self.objects}
+        self.totals = {"motions": 0, "hours": 0.0, "subjects": len(self.subjects),
+                       "objects": len(self.objects), "files": 0, "bytes": 0}
+        macros = self.env.get_template("_macros.html").module
+        # each tag's link and motion's list row rendered once (pages are 0 or 1 folder deep)
+        link = _Rendered(lambda t: macros.tag_link(self.nodes[t], ""))
+        self.links = {0: link, 1: _Rendered(lambda t: one_down(link[t]))}
+        top = _Rendered(lambda m: macros.motion_row(self.records.record(m), link, ""))
+        self.rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
+
+    def page(self, relative: str, template: str, key: str | None, **context: object) -> None:
+        """Render and write a page."""
         depth = relative.count("/")
-        html = env.get_template(template).render(root="../" * depth, page=relative,
-                                                 dataset=info, rows=rows[depth],
-                                                 links=links[depth], **context)
-        writer.write(relative, html, key)
+        html = self.env.get_template(template).render(
+            root="../" * depth, page=relative, dataset=self.info, rows=self.rows[depth],
+            links=self.links[depth], **context)
+        self.writer.write(relative, html, key)
 
-    def shared(relative: str, template: str, **context: object) -> None:
-        """A page keyed by its context (member ``motions`` by their digests; their rows and
-        the tag links are functions of the records and the identity)."""
-        key = digest(identity, template, relative, {
-            name: [digests[m["motion_id"]] for m in value] if name == "motions" else value
+    def shared(self, relative: str, template: str, **context: object) -> None:
+        """A page keyed by its context (member ``motions``, ids, by their digests; their rows
+        and the tag links are functions of the records and the identity)."""
+        key = digest(self.identity, template, relative, {
+            name: [self.digests[m] for m in value] if name == "motions" else value
             for name, value in context.items()})
-        if not writer.kept(key, relative):
-            page(relative, template, key, **context)
+        if not self.writer.kept(key, relative):
+            if "motions" in context:
+                context["motions"] = [{"motion_id": m} for m in context["motions"]]
+            self.page(relative, template, key, **context)
 
-    writer.copy("vendor/three.min.js", three_js)
-    for path in sorted(p for p in static.rglob("*") if p.is_file()):
-        writer.copy(f"static/{path.relative_to(static).as_posix()}", path)
-    index_key = digest(identity, "data/index.js", list(digests.values()),
-                       *(catalog.table(t) for t in ("subjects", "objects", "institutions",
-                                                    "projects")))
-    if not writer.kept(index_key, "data/index.js"):
-        writer.write("data/index.js", as_script("MOTIONDB_INDEX",
-                                                search_index(records, tree, catalog)), index_key)
+    def common(self, three_js: Path, static: Path) -> None:
+        """The vendored three.js and the static files."""
+        self.writer.copy("vendor/three.min.js", three_js)
+        for path in sorted(p for p in static.rglob("*") if p.is_file()):
+            self.writer.copy(f"static/{path.relative_to(static).as_posix()}", path)
 
-    subjects = {s["subject_id"]: s for s in catalog.table("subjects")}
-    objects = {o["object_id"]: o for o in catalog.table("objects")}
-    object_markers: dict[str, list] = {}
-    for row in sorted(catalog.table("object_markers"), key=lambda r: (r["object_id"],
-                                                                     r["marker"])):
-        object_markers.setdefault(row["object_id"], []).append([row["x_m"], row["y_m"],
-                                                                row["z_m"]])
-    sizes = {k: (s["height_m"], s["mass_kg"]) for k, s in subjects.items()}
-    failed: list[tuple[str, str]] = []
-    for record in records:
+    def _found(self, record: Mapping) -> None:
+        """Note what the list pages need of a motion's record."""
         motion_id = record["motion_id"]
-        motion_dir = layout.motion_dir(motion_id)
-        relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
-        # the player is given the sizes and markers of the motion's own subjects and objects
-        own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
-        own_markers = {o: object_markers[o] for o in record["objects"] if o in object_markers}
-        shown = {"subjects": [subjects.get(s, {"subject_id": s}) for s in record["subjects"]],
-                 "objects": [objects.get(o, {"object_id": o}) for o in record["objects"]]}
-        group = f"motion/{motion_id}"
-        whole = None if runs is None else digest(
-            identity, group, digests[motion_id], shown, own_sizes, own_markers,
-            [(r := runs.get(stage, {}).get(motion_id)) and [r.status, r.fingerprint, r.outputs]
-             for stage in SITE_STAGES])
-        if whole is not None and writer.kept_group(group, whole):
-            writer.keep_memo(f"sources/{motion_id}")
-            continue
-        try:
-            inputs = listing(motion_dir)  # every result file the page and the player may read
-            sources = _sources(writer, layout, motion_id, inputs.get("manifest.json"))
-            copies, copied = [], []
-            for file in record["files"]:
-                if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
-                    source = Path(sources[file["path"]])
-                else:
-                    source = layout.local(file["path"])
-                if source.is_file():
-                    copied.append(f"files/{file['path']}")
-                    copies.append(writer.copy(copied[-1], source))
-            videos = [v for v in _videos(record) if v["src"] in writer.produced]
-            key = digest(identity, "motion", digests[motion_id], inputs, copies, shown,
-                         own_sizes, own_markers)
-            if writer.kept(key, relative, script):
+        self.digests[motion_id] = digest(record)
+        self.search.append(search_entry(record, self.position))
+        for subject_id in set(record["subjects"]):
+            self.by_subject.get(subject_id, []).append(motion_id)
+        for object_id in set(record["objects"]):
+            self.by_object.get(object_id, []).append(motion_id)
+        self.totals["motions"] += 1
+        self.totals["hours"] += (record["duration_s"] or 0.0) / 3600.0
+        self.totals["files"] += len(record["files"])
+        self.totals["bytes"] += sum(f["bytes"] or 0 for f in record["files"])
+
+    def motion_pages(self, runs: Mapping[str, Mapping[str, MotionRun]] | None
+                     ) -> list[tuple[str, str]]:
+        """Every motion's page, player data and copies of its files; the motions whose page
+        could not be built, with why."""
+        writer, layout = self.writer, self.layout
+        object_markers: dict[str, list] = {}
+        for row in sorted(self.catalog.table("object_markers"),
+                          key=lambda r: (r["object_id"], r["marker"])):
+            object_markers.setdefault(row["object_id"], []).append(
+                [row["x_m"], row["y_m"], row["z_m"]])
+        sizes = {k: (s["height_m"], s["mass_kg"]) for k, s in self.subjects.items()}
+        failed: list[tuple[str, str]] = []
+        for record in self.records:
+            self._found(record)
+            motion_id = record["motion_id"]
+            motion_dir = layout.motion_dir(motion_id)
+            relative, script = f"motion/{motion_id}.html", f"data/motion/{motion_id}.js"
+            # the player is given the sizes and markers of the motion's own subjects and objects
+            own_sizes = {s: sizes[s] for s in record["subjects"] if s in sizes}
+            own_markers = {o: object_markers[o] for o in record["objects"]
+                           if o in object_markers}
+            shown = {"subjects": [self.subjects.get(s, {"subject_id": s})
+                                  for s in record["subjects"]],
+                     "objects": [self.objects.get(o, {"object_id": o})
+                                 for o in record["objects"]]}
+            group = f"motion/{motion_id}"
+            whole = None if runs is None else digest(
+                self.identity, group, self.digests[motion_id], shown, own_sizes, own_markers,
+                [(r := runs.get(stage, {}).get(motion_id)) and [r.status, r.fingerprint,
+                                                                r.outputs]
+                 for stage in SITE_STAGES])
+            if whole is not None and writer.kept_group(group, whole):
+                writer.keep_memo(f"sources/{motion_id}")
+                continue
+            try:
+                inputs = listing(motion_dir)  # every result file the page and player may read
+                sources = _sources(writer, layout, motion_id, inputs.get("manifest.json"))
+                copies, copied = [], []
+                for file in record["files"]:
+                    if file["path"].startswith(f"{RAW_PREFIX}/"):  # where ingestion found it
+                        source = Path(sources[file["path"]])
+                    else:
+                        source = layout.local(file["path"])
+                    if source.is_file():
+                        copied.append(f"files/{file['path']}")
+                        copies.append(writer.copy(copied[-1], source))
+                videos = [v for v in _videos(record) if v["src"] in copied]
+                frames = frames_published(record)
+                has_player = self.player and frames and self._player(
+                    script, record, motion_dir, inputs, copies, own_sizes, own_markers, videos)
+                key = digest(self.identity, "motion", self.digests[motion_id], inputs, copies,
+                             shown, own_sizes, own_markers, has_player)
+                if not writer.kept(key, relative):
+                    self.page(relative, "motion.html", key, motion=record, **shown,
+                              charts=motion_charts(motion_dir) if frames else [],
+                              phases=support_phases(motion_dir) if frames else [],
+                              videos=videos, has_player=has_player)
                 if whole is not None:
                     writer.record_group(group, whole, [relative, script, *copied])
-                continue
-            has_player = False
-            frames = frames_published(record)
-            if player and frames:
-                payload = player_payload(
-                    motion_dir, record, own_sizes,
-                    {k: np.array(v) for k, v in own_markers.items()},
-                    [{**v, "src": f"../{v['src']}"} for v in videos])
-                if payload is not None:
-                    writer.write(script, as_script("MOTIONDB_MOTION", payload), key)
-                    has_player = True
-            page(relative, "motion.html", key, motion=record, **shown,
-                 charts=motion_charts(motion_dir) if frames else [],
-                 phases=support_phases(motion_dir) if frames else [],
-                 videos=videos, has_player=has_player)
-            if whole is not None:
-                writer.record_group(group, whole, [relative, script, *copied])
-        except PrivacyError:
-            raise  # never a page with a private value: the build stops
-        except (MotionDBError, OSError, ValueError, KeyError) as exc:
-            log.error("motion %s: page not built: %s", motion_id, exc)
-            failed.append((motion_id, str(exc)))
-            page(relative, "motion.html", None, motion=record,
-                 subjects=[], objects=[], charts=[], phases=[], videos=[], has_player=False,
-                 build_error=str(exc))
+            except PrivacyError:
+                raise  # never a page with a private value: the build stops
+            except (MotionDBError, OSError, ValueError, KeyError) as exc:
+                log.error("motion %s: page not built: %s", motion_id, exc)
+                failed.append((motion_id, str(exc)))
+                self.page(relative, "motion.html", None, motion=record,
+                          subjects=[], objects=[], charts=[], phases=[], videos=[],
+                          has_player=False, build_error=str(exc))
+        return failed
 
-    for relative, members, number, pages in paged("motions", records):
-        shared(relative, "motions.html", motions=members, number=number, pages=pages,
-               subjects=sorted(subjects), objects=sorted(objects))
-    by_tag: dict[str, list[dict]] = {}
-    for record in records:
-        for node_id in {a for t in record["tags"] for a in (t, *tree.ancestors(t))}:
-            by_tag.setdefault(node_id, []).append(record)
-    for node_id, tagged in sorted(by_tag.items()):
-        for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
-            shared(relative, "tag.html", node=counted[node_id], motions=members, number=number,
-                   pages=pages,
-                   ancestors=[counted[a] for a in reversed(tree.ancestors(node_id))],
-                   children=[counted[c] for c in tree.children(node_id)])
-    shared("tree.html", "tree.html", tree_nodes=[counted[n.id] for n in tree.nodes])
-    by_subject: dict[str, list[dict]] = {k: [] for k in subjects}
-    by_object: dict[str, list[dict]] = {k: [] for k in objects}
-    for record in records:
-        for subject_id in set(record["subjects"]):
-            by_subject.get(subject_id, []).append(record)
-        for object_id in set(record["objects"]):
-            by_object.get(object_id, []).append(record)
-    calibrations: dict[str, list[dict]] = {}
-    for row in sorted(catalog.table("calibrations"), key=lambda r: r["session"]):
-        models = {}
-        # derived/calibrations/<subject>/<session>.urdf, .osim, .xml
-        for kind in ("model_urdf", "model_osim", "model_mmm"):
-            if row[kind] and (source := layout.local(row[kind])).is_file():
-                writer.copy(f"files/{row[kind]}", source)
-                models[kind] = f"files/{row[kind]}"
-        calibrations.setdefault(row["subject_id"], []).append({**row, "files": models})
-    for subject_id, subject in sorted(subjects.items()):
-        performed = by_subject[subject_id]
-        for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
-            shared(relative, "subject.html", subject=subject, motions=members,
-                   total=len(performed), number=number, pages=pages,
-                   calibrations=calibrations.get(subject_id, []))
-    for object_id, obj in sorted(objects.items()):
-        used = by_object[object_id]
-        for relative, members, number, pages in paged(f"object/{object_id}", used):
-            shared(relative, "object.html", obj=obj, motions=members, total=len(used),
-                   number=number, pages=pages)
-    shared("subjects.html", "subjects.html", subjects=[subjects[k] for k in sorted(subjects)],
-           counts={k: len(v) for k, v in by_subject.items()})
-    shared("objects.html", "objects.html", objects=[objects[k] for k in sorted(objects)],
-           counts={k: len(v) for k, v in by_object.items()})
-    shared("queries.html", "queries.html", sql=sql, tags=tags, shown=SHOWN_ROWS)
-    shared("downloads.html", "downloads.html")
-    public = [f for r in records for f in r["files"]]
-    motion_nodes = [counted[i] for i in tree.descendants("motion")] if "motion" in tree else []
-    shared("index.html", "index.html",
-           totals={
-               "motions": len(records),
-               "hours": sum(r["duration_s"] or 0.0 for r in records) / 3600.0,
-               "subjects": len(subjects), "objects": len(objects), "files": len(public),
-               "bytes": sum(f["bytes"] or 0 for f in public),
-           },
-           stats={q: describe([s[q] for s in subjects.values()])
-                  for q in ("age_years", "height_m", "mass_kg")},
-           motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
-           fit_quality=sorted(catalog.table("fit_quality"), key=lambda r: r["category"]))
-    removed = writer.prune()
-    save_state(state_path(out), writer.state)
-    return BuildReport(tuple(writer.written), tuple(writer.unchanged), tuple(writer.skipped),
-                       tuple(removed), tuple(failed))
+    def _player(self, script: str, record: Mapping, motion_dir: Path,
+                inputs: Mapping[str, tuple[int, int]], copies: Sequence[str],
+                own_sizes: Mapping, own_markers: Mapping, videos: Sequence[dict]) -> bool:
+        """Make (or keep) a motion's player data; whether it has any. Keyed by what the data
+        are made from (not the record's tags or comment: their edit keeps the data)."""
+        made_from = {k: record[k] for k in ("motion_id", "n_frames", "rate_hz")}
+        key = digest(self.identity, "player", made_from, inputs, copies, own_sizes,
+                     own_markers, videos)
+        if self.writer.kept(key, script):
+            return True
+        # imported here: pinocchio and numba, for a motion's player data only
+        from motiondb.web.player import player_payload
+
+        payload = player_payload(motion_dir, made_from, own_sizes,
+                                 {k: np.array(v) for k, v in own_markers.items()},
+                                 [{**v, "src": f"../{v['src']}"} for v in videos])
+        if payload is None:
+            return False
+        self.writer.write(script, as_script("MOTIONDB_MOTION", payload), key)
+        return True
+
+    def lists(self) -> None:
+        """The search index and every page that lists motions, tags, subjects or objects."""
+        writer, catalog, tree, counted = self.writer, self.catalog, self.tree, self.counted
+        subjects, objects, ids = self.subjects, self.objects, self.records.ids
+        index_key = digest(self.identity, "data/index.js", [self.digests[m] for m in ids],
+                           *(catalog.table(t) for t in ("subjects", "objects", "institutions",
+                                                        "projects")))
+        if not writer.kept(index_key, "data/index.js"):
+            writer.write("data/index.js", as_script(
+                "MOTIONDB_INDEX", search_index(self.search, tree, catalog)), index_key)
+        sql = sql_results(writer, self.layout, self.index, self.identity)
+        for relative, members, number, pages in paged("motions", ids):
+            self.shared(relative, "motions.html", motions=members, number=number, pages=pages,
+                        subjects=sorted(subjects), objects=sorted(objects))
+        by_tag: dict[str, list[str]] = {}
+        for motion_id, node_ids in self.records.tags.items():
+            for node_id in {a for t in node_ids for a in (t, *tree.ancestors(t))}:
+                by_tag.setdefault(node_id, []).append(motion_id)
+        for node_id, tagged in sorted(by_tag.items()):
+            for relative, members, number, pages in paged(f"tag/{node_id}", tagged):
+                self.shared(relative, "tag.html", node=counted[node_id], motions=members,
+                            number=number, pages=pages,
+                            ancestors=[counted[a] for a in reversed(tree.ancestors(node_id))],
+                            children=[counted[c] for c in tree.children(node_id)])
+        self.shared("tree.html", "tree.html", tree_nodes=[counted[n.id] for n in tree.nodes])
+        calibrations: dict[str, list[dict]] = {}
+        for row in sorted(catalog.table("calibrations"), key=lambda r: r["session"]):
+            models = {}
+            # derived/calibrations/<subject>/<session>.urdf, .osim, .xml
+            for kind in ("model_urdf", "model_osim", "model_mmm"):
+                if row[kind] and (source := self.layout.local(row[kind])).is_file():
+                    writer.copy(f"files/{row[kind]}", source)
+                    models[kind] = f"files/{row[kind]}"
+            calibrations.setdefault(row["subject_id"], []).append({**row, "files": models})
+        for subject_id, subject in sorted(subjects.items()):
+            performed = self.by_subject[subject_id]
+            for relative, members, number, pages in paged(f"subject/{subject_id}", performed):
+                self.shared(relative, "subject.html", subject=subject, motions=members,
+                            total=len(performed), number=number, pages=pages,
+                            calibrations=calibrations.get(subject_id, []))
+        for object_id, obj in sorted(objects.items()):
+            used = self.by_object[object_id]
+            for relative, members, number, pages in paged(f"object/{object_id}", used):
+                self.shared(relative, "object.html", obj=obj, motions=members, total=len(used),
+                            number=number, pages=pages)
+        self.shared("subjects.html", "subjects.html",
+                    subjects=[subjects[k] for k in sorted(subjects)],
+                    counts={k: len(v) for k, v in self.by_subject.items()})
+        self.shared("objects.html", "objects.html",
+                    objects=[objects[k] for k in sorted(objects)],
+                    counts={k: len(v) for k, v in self.by_object.items()})
+        self.shared("queries.html", "queries.html", sql=sql, tags=self.tags, shown=SHOWN_ROWS)
+        self.shared("downloads.html", "downloads.html")
+        motion_nodes = ([counted[i] for i in tree.descendants("motion")]
+                        if "motion" in tree else [])
+        self.shared("index.html", "index.html", totals=self.totals,
+                    stats={q: describe([s[q] for s in subjects.values()])
+                           for q in ("age_years", "height_m", "mass_kg")},
+                    motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
+                    fit_quality=sorted(catalog.table("fit_quality"),
+                                       key=lambda r: r["category"]))

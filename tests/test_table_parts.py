@@ -53,6 +53,25 @@ def test_parts_hold_the_rows_in_groups_of_bounded_size(tmp_path: Path, group: in
     assert not list((tmp_path / "com").glob(".*"))  # no temporary file left
 
 
+def test_a_part_reader_gives_each_asked_motion_its_rows(tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Motions asked in id order get exactly their rows, also across row groups; motions not
+    asked are passed over and an absent one gets none."""
+    monkeypatch.setattr(parts, "GROUP_ROWS", 7)
+    motions = {f"m{k:02d}": _com_rows(f"m{k:02d}", frames)
+               for k, frames in enumerate((3, 5, 0, 11, 2, 9, 1))}
+    part = parts.PartWriter("com", tmp_path / "com.parquet")
+    for rows in motions.values():
+        part.add(rows)
+    part.close()
+    assert pq.ParquetFile(tmp_path / "com.parquet").num_row_groups == 5
+    reader = parts.PartReader(tmp_path / "com.parquet", tables.TABLES["com"].schema)
+    for motion in ("m00", "m02", "m03", "m035", "m05", "m06"):  # m01, m04 passed over
+        expected = motions.get(motion, motions["m00"].slice(0, 0))
+        assert reader.rows(motion).equals(expected), motion
+    assert reader.rows("m99").num_rows == 0
+
+
 def _runs(results: Path, batch: str) -> dict:
     layout = Layout(results)
     return {stage: read_records([layout.batch_record(stage, batch)]) for stage in STAGES}

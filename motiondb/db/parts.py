@@ -4,12 +4,12 @@ motions."""
 
 from __future__ import annotations
 
+import bisect
 import os
 import tempfile
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from motiondb.db import tables
@@ -70,15 +70,20 @@ class PartReader:
         if not self.file.schema_arrow.equals(schema, check_metadata=False):
             raise ValueError(f"{path}: made with other columns")
         self.group, self.held = 0, self.file.schema_arrow.empty_table()
+        self.ids: list[str] = []  # the held rows' motion ids
+        self.start = 0  # the first held row not passed over
 
     def rows(self, motion_id: str) -> pa.Table:
         """The motion's rows (motions before it are passed over, so ask in id order; at most
-        two row groups are held)."""
+        two row groups are held; a motion's rows are found by bisection, not by a scan)."""
         while self.group < self.file.num_row_groups and (
-                not self.held.num_rows or self.held["motion_id"][-1].as_py() <= motion_id):
-            self.held = pa.concat_tables([self.held, self.file.read_row_group(self.group)])
-            self.group += 1
-        ids = self.held["motion_id"]
-        found = self.held.filter(pc.equal(ids, motion_id))
-        self.held = self.held.filter(pc.greater(ids, motion_id))
-        return found
+                self.start == len(self.ids) or self.ids[-1] <= motion_id):
+            rest = self.held.slice(self.start)
+            group = self.file.read_row_group(self.group)
+            self.held = pa.concat_tables([rest, group])
+            self.ids = [*self.ids[self.start:], *group["motion_id"].to_pylist()]
+            self.start, self.group = 0, self.group + 1
+        low = bisect.bisect_left(self.ids, motion_id, self.start)
+        high = bisect.bisect_right(self.ids, motion_id, low)
+        self.start = high
+        return self.held.slice(low, high - low)

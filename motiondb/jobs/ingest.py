@@ -4,6 +4,7 @@ manifest and per-motion tables of the capture (:func:`motiondb.raw.ingest.ingest
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import cache
@@ -68,8 +69,9 @@ def trigger(root: str | Path, motion_id: str, spec: PlannedInputs) -> list:
 
 
 def _below(root: Path, path: Path) -> str:
-    """A path as named below ``root`` (others whole)."""
-    return path.relative_to(root).as_posix() if path.is_relative_to(root) else str(path)
+    """A path as named below ``root`` (others whole; on strings: planning names 10,000s)."""
+    text, prefix = str(path), f"{root}{os.sep}"
+    return text[len(prefix):].replace(os.sep, "/") if text.startswith(prefix) else text
 
 
 @dataclass(frozen=True)

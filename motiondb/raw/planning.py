@@ -184,9 +184,11 @@ class PlanCache:
 
     def _cached(self, entry: dict) -> PlannedInputs | None:
         """The planned inputs an entry holds; None when a path it watched changed."""
-        watched = tuple(self.root / p for p in entry["watched"])
-        if entry["stamps"] != [_stamp(p) for p in watched]:
+        root = f"{self.root}{os.sep}"
+        if entry["stamps"] != [_stamp(p if os.path.isabs(p) else root + p)
+                               for p in entry["watched"]]:
             return None
+        watched = tuple(self.root / p for p in entry["watched"])
         return PlannedInputs(
             files=tuple(self.root / p for p in entry["files"]),
             videos=tuple(self.root / p for p in entry["videos"]),
@@ -209,7 +211,7 @@ class PlanCache:
         return [str(p)[len(prefix):] if str(p).startswith(prefix) else str(p) for p in paths]
 
 
-def _stamp(path: Path) -> list[int] | None:
+def _stamp(path: str | Path) -> list[int] | None:
     """A path's status as planning depends on it: the link's and, for a link, its target's."""
     try:
         info = os.lstat(path)

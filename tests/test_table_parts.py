@@ -53,6 +53,27 @@ def test_parts_hold_the_rows_in_groups_of_bounded_size(tmp_path: Path, group: in
     assert not list((tmp_path / "com").glob(".*"))  # no temporary file left
 
 
+def test_a_part_s_bytes_do_not_depend_on_how_its_rows_were_added(tmp_path: Path) -> None:
+    """Rows added at once or a motion at a time (as known rows and rows made again mix) give
+    the same file: enough distinct hashes that the dictionary overflows mid-chunk."""
+    rng = np.random.default_rng(7)
+    count = 40_000
+    files = tables.to_arrow("files", {
+        "motion_id": [f"m{k // 20:05d}" for k in range(count)],
+        "path": [f"derived/motions/m{k // 20:05d}/f{k % 20}.parquet" for k in range(count)],
+        "kind": ["table"] * count, "bytes": list(range(count)),
+        "sha256": [rng.bytes(32).hex() for _ in range(count)],
+        "visibility": ["public"] * count, "originated_from": [None] * count})
+    made = {}
+    for label, step in (("once", count), ("motions", 20), ("odd", 7)):
+        part = parts.PartWriter("files", tmp_path / label / "files.parquet")
+        for start in range(0, count, step):
+            part.add(files.slice(start, step))
+        part.close()
+        made[label] = (tmp_path / label / "files.parquet").read_bytes()
+    assert made["once"] == made["motions"] == made["odd"]
+
+
 def test_a_part_reader_gives_each_asked_motion_its_rows(tmp_path: Path,
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     """Motions asked in id order get exactly their rows, also across row groups; motions not

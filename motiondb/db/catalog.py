@@ -14,7 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from motiondb.db import tables
-from motiondb.db.parts import PartReader, PartWriter
+from motiondb.db.parts import PartReader, PartWriter, merge
 from motiondb.errors import InputError
 from motiondb.jobs.batches import MotionRun, fingerprint
 from motiondb.layout import (
@@ -320,55 +320,72 @@ def build_tables(
     return out, failures, keys
 
 
+class _MotionRows:
+    """The MOTION_TABLES being written: rows of motions made again are held as dicts and
+    added as Arrow tables FLUSH_MOTIONS motions at a time (and before known rows are)."""
+
+    def __init__(self, layout: Layout, runs: Mapping[str, Mapping[str, MotionRun]],
+                 descriptions: Mapping[str, Description], unreadable: Mapping[str, str],
+                 paths: Mapping[str, Path]) -> None:
+        self.layout, self.runs = layout, runs
+        self.descriptions, self.unreadable = descriptions, unreadable
+        self.writers = {name: PartWriter(name, path) for name, path in paths.items()}
+        self.pending: dict[str, list[dict]] = {name: [] for name in paths}
+        self.made = 0
+
+    def make(self, motion_id: str) -> None:
+        """Make a motion's rows again."""
+        for name, rows in _built_rows(self.layout, motion_id, self.runs,
+                                      _description(self.descriptions, motion_id),
+                                      self.unreadable).items():
+            self.pending[name].extend(rows)
+        self.made += 1
+        if self.made % FLUSH_MOTIONS == 0:
+            self.flush()
+
+    def flush(self) -> None:
+        """Add the rows held."""
+        for name, rows in self.pending.items():
+            if rows:
+                self.writers[name].add(_rows(name, rows))
+                rows.clear()
+
+
+def _description(descriptions: Mapping[str, Description], motion_id: str) -> Description:
+    return descriptions.get(motion_id) or Description(
+        motion_id, "failed", "no description was recorded: rerun the workflow")
+
+
 def _write_motion_tables(layout: Layout, runs: Mapping[str, Mapping[str, MotionRun]],
                          descriptions: Mapping[str, Description],
                          unreadable: Mapping[str, str], known: KnownRows,
                          paths: Mapping[str, Path]) -> dict[str, str]:
-    """Write the MOTION_TABLES motion by motion (known rows where a motion's key is the
-    known one); each motion's key."""
+    """Write the MOTION_TABLES motion by motion (the known rows where a motion's key is the
+    known one; all made again when a known table turns out damaged); each motion's key."""
+    motion_ids = sorted(runs[STAGES[0]])
+    keys = {m: motion_key(m, runs, _description(descriptions, m), unreadable.get(m))
+            for m in motion_ids}
     readers = known.readers()
-    writers = {name: PartWriter(name, path) for name, path in paths.items()}
-    pending: dict[str, list[dict]] = {name: [] for name in paths}
-    keys, held = {}, 0
-
-    def flush() -> None:
-        for name, rows in pending.items():
-            if rows:
-                writers[name].add(_rows(name, rows))
-                rows.clear()
-
-    try:
-        for motion_id in sorted(runs[STAGES[0]]):
-            description = descriptions.get(motion_id) or Description(
-                motion_id, "failed", "no description was recorded: rerun the workflow")
-            key = keys[motion_id] = motion_key(motion_id, runs, description,
-                                               unreadable.get(motion_id))
-            if readers and known.keys.get(motion_id) == key:
-                try:
-                    rows = {name: readers[name].rows(motion_id) for name in paths}
-                except (OSError, ValueError, pa.ArrowException):
-                    readers = {}  # a damaged known table: this motion and the rest are built
-                else:
-                    flush()
-                    held = 0
-                    for name, table in rows.items():
-                        writers[name].add(table)
-                    continue
-            for name, table_rows in _built_rows(layout, motion_id, runs, description,
-                                                unreadable).items():
-                pending[name].extend(table_rows)
-            held += 1
-            if held >= FLUSH_MOTIONS:
-                flush()
-                held = 0
-        flush()
-    except BaseException:
-        for writer in writers.values():
-            writer.discard()
-        raise
-    for writer in writers.values():
-        writer.close()
-    return keys
+    while True:
+        out = _MotionRows(layout, runs, descriptions, unreadable, paths)
+        try:
+            merge(motion_ids, lambda m: known.keys.get(m) == keys[m], sorted(known.keys),
+                  readers, out.writers, out.make, out.flush)
+            out.flush()
+        except (OSError, ValueError, pa.ArrowException):
+            for writer in out.writers.values():
+                writer.discard()
+            if not readers:
+                raise
+            readers = {}  # a damaged known table: every motion is made again
+            continue
+        except BaseException:
+            for writer in out.writers.values():
+                writer.discard()
+            raise
+        for writer in out.writers.values():
+            writer.close()
+        return keys
 
 
 def _built_rows(layout: Layout, motion_id: str, runs: Mapping[str, Mapping[str, MotionRun]],

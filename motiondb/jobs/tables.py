@@ -14,6 +14,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Mapping, Sequence
+from functools import partial
 from pathlib import Path
 
 import pyarrow as pa
@@ -22,7 +23,7 @@ import pyarrow.parquet as pq
 
 from motiondb.db import tables
 from motiondb.db.catalog import MOTION_TABLES, KnownRows, known_rows
-from motiondb.db.parts import PartReader, PartWriter
+from motiondb.db.parts import PartReader, PartWriter, merge
 from motiondb.errors import InputError
 from motiondb.files import write_atomic
 from motiondb.jobs.batches import MotionRun, fingerprint
@@ -72,52 +73,57 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
                 runs: Mapping[str, Mapping[str, MotionRun]]) -> tuple[list[dict], int]:
     """Write the batch's part of every partitioned table and the part record; the motions
     whose results cannot be read back ({motion_id, error}) and how many motions' rows came
-    from the last parts (those whose :func:`part_key` is unchanged, streamed: memory of two
-    row groups per table)."""
-    parts = {name: PartWriter(name, layout.table_part(name, batch)) for name in PARTITIONED}
-    roots = ((layout.root, DERIVED_PREFIX),)
+    from the last parts (those whose :func:`part_key` is unchanged, copied a row group at a
+    time: :func:`motiondb.db.parts.merge`; all read again when a last part is damaged)."""
+    motion_ids = sorted(motion_ids)
+    keys = {m: k for m in motion_ids if (k := part_key(runs, m)) is not None}
     known_keys, known = _known_parts(layout, batch)
-    keys, unreadable, reused = {}, [], 0
-    try:
-        for motion_id in sorted(motion_ids):
-            key = part_key(runs, motion_id)
-            if key is not None and known and known_keys.get(motion_id) == key:
-                try:
-                    rows = {name: known[name].rows(motion_id) for name in PARTITIONED}
-                except (OSError, ValueError, pa.ArrowException):
-                    known = {}  # a damaged last part: this motion and the rest are read
-                else:
-                    for name, table in rows.items():
-                        parts[name].add(table)
-                    keys[motion_id], reused = key, reused + 1
-                    continue
-            try:
-                visibility = read_manifest(layout.manifest(motion_id)).data_visibility
-                rows = {name: public_rows(name, pq.read_table(layout.motion_table(motion_id,
-                                                                                  name)),
-                                          visibility)
-                        for name in PARTITIONED}
-            except (OSError, ValueError, KeyError, TypeError, pa.ArrowException,
-                    InputError) as exc:
-                error = f"results cannot be read back: {exc}"
-                unreadable.append({"motion_id": motion_id,
-                                   "error": public_message(error, roots)})
-                continue
-            for name, table in rows.items():
-                parts[name].add(table)
-            if key is not None:
-                keys[motion_id] = key
-    except BaseException:
-        for part in parts.values():
-            part.discard()
-        raise
+    while True:
+        parts = {name: PartWriter(name, layout.table_part(name, batch)) for name in PARTITIONED}
+        unreadable: list[dict] = []
+        try:
+            reused = merge(motion_ids, lambda m: m in keys and known_keys.get(m) == keys[m],
+                           sorted(known_keys), known, parts,
+                           partial(_add_motion, layout, parts=parts,
+                                   unreadable=unreadable))
+        except (OSError, ValueError, pa.ArrowException):
+            for part in parts.values():
+                part.discard()
+            if not known:
+                raise
+            known = {}  # a damaged last part: every motion is read
+            continue
+        except BaseException:
+            for part in parts.values():
+                part.discard()
+            raise
+        break
     for part in parts.values():
         part.close()
-    _keep_parts(layout, batch, keys)
+    _keep_parts(layout, batch, {m: k for m, k in keys.items()
+                                if m not in {u["motion_id"] for u in unreadable}})
     write_atomic(record, json.dumps({"format": RECORD_FORMAT, "batch": batch,
-                                     "motions": sorted(motion_ids),
+                                     "motions": motion_ids,
                                      "unreadable": unreadable}, indent=1) + "\n")
     return unreadable, reused
+
+
+def _add_motion(layout: Layout, motion_id: str, parts: Mapping[str, PartWriter],
+                unreadable: list[dict]) -> None:
+    """Add a motion's public rows of every partitioned table, read from its results (or note
+    it in ``unreadable``)."""
+    try:
+        visibility = read_manifest(layout.manifest(motion_id)).data_visibility
+        rows = {name: public_rows(name, pq.read_table(layout.motion_table(motion_id, name)),
+                                  visibility)
+                for name in PARTITIONED}
+    except (OSError, ValueError, KeyError, TypeError, pa.ArrowException, InputError) as exc:
+        error = public_message(f"results cannot be read back: {exc}",
+                               ((layout.root, DERIVED_PREFIX),))
+        unreadable.append({"motion_id": motion_id, "error": error})
+        return
+    for name, table in rows.items():
+        parts[name].add(table)
 
 
 def _keep_parts(layout: Layout, batch: str, keys: Mapping[str, str]) -> None:

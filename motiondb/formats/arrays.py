@@ -43,7 +43,7 @@ CONVENTIONS = {
 
 def _entry(name: str, value: np.ndarray) -> tuple[zipfile.ZipInfo, bytes]:
     buffer = io.BytesIO()
-    np.lib.format.write_array(buffer, np.ascontiguousarray(value), allow_pickle=False)
+    np.lib.format.write_array(buffer, np.asarray(value), allow_pickle=False)
     info = zipfile.ZipInfo(f"{name}.npy", date_time=_DATE)
     info.compress_type = zipfile.ZIP_DEFLATED
     info.external_attr = 0o644 << 16

@@ -289,7 +289,7 @@ def test_bvh_read_back_puts_every_joint_where_our_kinematics_does(tmp_path: Path
             tip["xyz".index(segment.long_axis)] = segment.length
             worst_end = max(worst_end, np.abs(ends[name] - poses[name].act(tip)).max())
     print(f"BVH FK vs pinocchio: joints {worst:.2g} m, end sites {worst_end:.2g} m")
-    assert worst < 1e-6 and worst_end < 1e-6  # measured: 2e-10 m (10 significant digits)
+    assert worst < 1e-6 and worst_end < 1e-6  # measured: 6e-10 m (10 significant digits)
     with pytest.raises(ValueError, match="finite"):
         to_bvh(BODY, np.full((1, BODY.dof), np.nan), RATE_HZ)
 

@@ -21,7 +21,9 @@ from motiondb.body.model import ROOT_JOINTS, ROOT_RPY
 _DATE = (1980, 1, 1, 0, 0, 0)
 
 CONVENTIONS = {
-    "axes": "MotionDB lab frame (MMM): z up, floor z = 0, x and y the capture's horizontal axes",
+    "up_axis": "z",
+    "axes": "MotionDB lab frame (MMM): origin and horizontal axes x, y the capture's, z up, "
+            "floor z = 0",
     "units": "SI: m, rad, s, kg",
     "time": "time_s: seconds since the start of the capture, one row per marker frame at "
             "rate_hz; fitted is false where the frame was not reconstructed (its rows NaN)",

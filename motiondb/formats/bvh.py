@@ -8,7 +8,8 @@ Hierarchy
     OFFSETs (m) are that pose's bone vectors in lab axes (z up).
 Channels (metres, degrees)
     The root: ``Xposition Yposition Zposition Zrotation Yrotation Xrotation``, the pelvis
-    origin and yaw, pitch, roll (R = Rz(yaw)·Ry(pitch)·Rx(roll), MMM's root rotation). Every
+    origin and yaw, pitch, roll (R = Rz(yaw)·Ry(pitch)·Rx(roll), MMM's root rotation; the
+    MMM pelvis sits at the root with no fixed rotation, and its OFFSET is 0). Every
     other joint: one channel per MMM joint of its segment, in MMM order (successive,
     body-fixed axes), the rotation about the lab axis that the joint's axis is along at rest
     (C·a for the segment's rest orientation C), valued ±angle (− where C·a points along the
@@ -148,7 +149,9 @@ def conventions(body: BodyModel) -> dict:
     return {
         "format": "BVH (Biovision Hierarchy)",
         "units": {"offsets": "m", "positions": "m", "rotations": "deg", "time": "s"},
-        "axes": "MotionDB lab frame: z up, floor z = 0, x and y the capture's horizontal axes",
+        "up_axis": "z",
+        "axes": "MotionDB lab frame: origin and horizontal axes x, y the capture's, z up, "
+                "floor z = 0",
         "rest_pose": "every channel 0: the MMM model's zero pose, each joint frame parallel "
                      "to the lab frame (offsets are its bone vectors in lab axes)",
         "composition": "parent-to-joint transform = translation(OFFSET + position channels) "

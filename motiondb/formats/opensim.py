@@ -16,7 +16,7 @@ import numpy as np
 
 from motiondb.body.model import ROOT_JOINTS
 
-LAB_FRAME = "MotionDB lab frame: z up, floor z = 0, x and y the capture's horizontal axes"
+LAB_FRAME = "MotionDB lab frame: z up, floor z = 0, origin and x, y axes the capture's"
 """The axes of every exported file, as the .trc header states them."""
 _TRANSLATIONS = frozenset(ROOT_JOINTS[:3])
 

@@ -11,8 +11,9 @@ format    files
 ========  ===================================================================================
 ``trc``   ``.trc``: the subject's observed markers (OpenSim, mm; :func:`~motiondb.formats.
           opensim.to_trc`)
-``mot``   ``.mot``: the reconstructed coordinates of the :func:`~motiondb.formats.osim.to_osim`
-          model (m, degrees); frames not fitted are left out (OpenSim reads no NaN)
+``mot``   ``.mot``: the reconstructed coordinates (m, degrees; frames not fitted left out, as
+          OpenSim reads no NaN), and ``.osim``: the model they are of, the subject's as
+          reconstructed (:func:`~motiondb.formats.osim.to_osim`, without markers)
 ``grf``   ``_grf.mot`` and ``_grf.xml``: the force plates as OpenSim ExternalLoads, each plate
           applied to the foot the analysis assigns it to (:func:`motiondb.analysis.dynamics.
           assign_plates`), one load per plate and foot it ever loads; a motion without force
@@ -44,6 +45,7 @@ from motiondb.analysis.analyse import configurations, joint_centres
 from motiondb.body.kinematics import Kinematics, build, segment_origins
 from motiondb.db import tables
 from motiondb.formats import arrays, bvh, opensim
+from motiondb.formats.osim import to_osim
 from motiondb.layout import Layout
 from motiondb.manifest import SubjectEntry, read_manifest
 from motiondb.recon.calibration import subject_model
@@ -135,7 +137,8 @@ def _subject_files(stem: str, fmt: str, kin: Kinematics, subject: SubjectEntry,
         return {}
     if fmt == "mot":
         columns = opensim.coordinate_columns(kin.coordinate_names, q[fitted])
-        return {f"{stem}.mot": opensim.to_mot(times[fitted], columns, True, stem).encode()}
+        return {f"{stem}.mot": opensim.to_mot(times[fitted], columns, True, stem).encode(),
+                f"{stem}.osim": to_osim(kin.body).encode()}
     if fmt == "grf":
         plates = dynamics.plate_wrenches(motion.tables["sensor_frames"], len(q))
         points = mechanics.contact_points(kin, q)

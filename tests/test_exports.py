@@ -410,7 +410,8 @@ def test_export_motion_writes_each_format_per_subject(results: tuple[Path, dict]
     root, truth = results
     files = {fmt: export_motion(root, "m1", fmt) for fmt in FORMATS}
     assert {fmt: sorted(f) for fmt, f in files.items()} == {
-        "trc": ["m1_s1.trc", "m1_s2.trc"], "mot": ["m1_s1.mot", "m1_s2.mot"],
+        "trc": ["m1_s1.trc", "m1_s2.trc"],
+        "mot": ["m1_s1.mot", "m1_s1.osim", "m1_s2.mot", "m1_s2.osim"],
         "grf": ["m1_s1_grf.mot", "m1_s1_grf.xml", "m1_s2_grf.mot", "m1_s2_grf.xml"],
         "bvh": ["m1_s1.bvh", "m1_s1.bvh.json", "m1_s2.bvh", "m1_s2.bvh.json"],
         "npz": ["m1_s1.npz", "m1_s2.npz"]}
@@ -442,6 +443,13 @@ def test_export_motion_writes_each_format_per_subject(results: tuple[Path, dict]
     assert np.allclose(markers.getRowAtIndex(0)[0].to_numpy(),
                        1e3 * marker_positions(KIN, q[0])[0], atol=1e-6)
     assert np.isnan(markers.getRowAtIndex(5)[0].to_numpy()).all()
+    model = osim.Model(str(tmp_path / "m1_s1.osim"))  # the calibrated model
+    state = model.initSystem()
+    assert model.getTotalMass(state) == pytest.approx(72.0)
+    knee = model.getJointSet().get("l_shank").get_frames(0).get_translation()
+    assert knee.get(2) == pytest.approx(BODY.segment("l_shank").origin[2])
+    assert BODY.segment("l_shank").origin[2] != subject_model(1.78, 72.0, tables.empty(
+        "subject_calibration"), "s1").segment("l_shank").origin[2]
     storage = osim.Storage(str(tmp_path / "m1_s1.mot"))
     assert storage.getSize() == fitted.sum()  # the unfitted frame left out
     coordinates = osim.TimeSeriesTable(str(tmp_path / "m1_s1.mot"))

@@ -77,8 +77,7 @@ def _joints(body: BodyModel) -> list[_Joint]:
             end = rest[s.name][:, _LONG[s.long_axis]] * s.length
         if s.parent is None:
             channels = _ROOT_CHANNELS
-            columns = tuple(column[n] for n in ("root_x", "root_y", "root_z", "root_yaw",
-                                                  "root_pitch", "root_roll"))
+            columns = tuple(column[n] for n in ROOT_JOINTS)  # x, y, z, yaw, pitch, roll
             signs: tuple[float, ...] | None = (1.0,) * 6
         else:
             columns = tuple(column[j.name] for j in s.joints)

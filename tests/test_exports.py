@@ -460,3 +460,28 @@ def test_export_motion_writes_each_format_per_subject(results: tuple[Path, dict]
     (force,) = forces.values()
     assert force.getForceAtTime(0.0).get(2) > 400  # frame 0: the plate on the right foot
     assert abs(force.getForceAtTime(5 / RATE_HZ).get(2)) < 1e-9  # not fitted: on no foot
+
+
+def test_the_export_command_writes_a_sample_motion(workflow_results: Path,
+                                                  tmp_path: Path) -> None:
+    """`motiondb export` on the workflow's sample results: the .trc holds every frame of the
+    motion's markers, the .npz the reconstructed frames; an unknown motion is a clear error."""
+    from motiondb.cli import main
+    from motiondb.commands import export as command
+    from motiondb.manifest import read_manifest
+
+    assert command.FORMATS == FORMATS
+    motion = "walk_slow"
+    manifest = read_manifest(Layout(workflow_results).manifest(motion))
+    for fmt in ("trc", "npz"):
+        assert main(["export", motion, "--format", fmt, "--results", str(workflow_results),
+                     "--out", str(tmp_path)]) == 0
+    (trc,) = tmp_path.glob(f"{motion}_*.trc")
+    lines = trc.read_text(encoding="utf-8").splitlines()
+    header = dict(zip(lines[1].split("\t"), lines[2].split("\t"), strict=False))
+    assert int(header["NumFrames"]) == manifest.n_frames
+    (npz,) = tmp_path.glob(f"{motion}_*.npz")
+    with np.load(npz) as bundle:
+        assert bundle["joint_angles_rad"].shape[0] == manifest.n_frames
+    assert main(["export", "no_such_motion", "--format", "trc", "--results",
+                 str(workflow_results), "--out", str(tmp_path)]) == 2

@@ -21,6 +21,7 @@ class Command(NamedTuple):
 
 
 COMMANDS: dict[str, Command] = {
+    "export": Command("export", "a motion as OpenSim .trc/.mot/ground reactions, BVH or arrays"),
     "fit": Command("fit", "reconstruct one recording on the MMM model (marker IK)"),
     "inspect": Command("inspection", "show what ingestion reads from a C3D file"),
     "model": Command("model", "MMM reference model: report and export"),

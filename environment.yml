@@ -37,6 +37,7 @@ dependencies:
   - setuptools=84.2.1
   - snakemake=9.27.1
   - pip:
+      - bvh==0.3
       - mlcroissant==1.1.1
       - playwright==1.65.2
       - snakemake-executor-plugin-slurm==2.8.0

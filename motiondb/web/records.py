@@ -145,20 +145,21 @@ class _Rows:
         self.stops = np.searchsorted(keys, ids, side="right")
 
     def of(self, positions: Sequence[int]) -> list[list[dict]]:
-        """The rows of the motions at ``positions`` (increasing), one list per motion; one
-        conversion for a run of consecutive motions."""
-        if self.table is None:
+        """The rows of the motions at ``positions``, one list per motion: one conversion for
+        all of them (a slice when they are consecutive, else a take)."""
+        if self.table is None or not len(positions):
             return [[] for _ in positions]
-        out: list[list[dict]] = []
-        run: list[int] = []
-        for position in [*positions, -1]:
-            if run and (position != run[-1] + 1):
-                start, stop = int(self.starts[run[0]]), int(self.stops[run[-1]])
-                rows = self.table.slice(start, stop - start).to_pylist()
-                out.extend(rows[self.starts[p] - start:self.stops[p] - start] for p in run)
-                run = []
-            run.append(position)
-        return out
+        starts, stops = self.starts[positions], self.stops[positions]
+        counts = stops - starts
+        if (starts[1:] == stops[:-1]).all():  # consecutive motions: one slice
+            rows = self.table.slice(int(starts[0]), int(stops[-1] - starts[0])).to_pylist()
+        else:
+            rows = self.table.take(pa.array(np.concatenate(
+                [np.arange(a, b) for a, b in zip(starts, stops, strict=True)]),
+                pa.int64())).to_pylist()
+        ends = np.cumsum(counts)
+        return [rows[end - count:end] for end, count in zip(ends.tolist(), counts.tolist(),
+                                                          strict=True)]
 
 
 class MotionRecords:

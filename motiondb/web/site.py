@@ -588,10 +588,14 @@ class _Rendered(dict):
         self.render, self.limit = render, limit
 
     def __missing__(self, key: str) -> str:
+        return self.put(key, self.render(key))
+
+    def put(self, key: str, markup: str) -> str:
+        """Hold ``markup`` as the one of ``key``."""
         if len(self) >= self.limit:
             for old in list(itertools.islice(self, self.limit // 2)):
                 del self[old]
-        markup = self[key] = self.render(key)
+        self[key] = markup
         return markup
 
 
@@ -687,7 +691,8 @@ class _Site:
         # each tag's link and motion's list row rendered once (pages are 0 or 1 folder deep)
         link = _Rendered(lambda t: macros.tag_link(self.nodes[t], ""))
         self.links = {0: link, 1: _Rendered(lambda t: one_down(link[t]))}
-        top = _Rendered(lambda m: macros.motion_row(self.records.record(m), link, ""))
+        self.row = lambda record: macros.motion_row(record, link, "")
+        top = _Rendered(lambda m: self.row(self.records.record(m)))
         self.rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
 
     def page(self, relative: str, template: str, key: str | None, **context: object) -> None:
@@ -706,7 +711,11 @@ class _Site:
             for name, value in context.items()})
         if not self.writer.kept(key, relative):
             if "motions" in context:
-                context["motions"] = [{"motion_id": m} for m in context["motions"]]
+                ids = context["motions"]
+                top = self.rows[0]  # the rows not held, from the records made at once
+                for record in self.records.records([m for m in ids if m not in top]):
+                    top.put(record["motion_id"], self.row(record))
+                context["motions"] = [{"motion_id": m} for m in ids]
             self.page(relative, template, key, **context)
 
     def common(self, three_js: Path, static: Path) -> None:

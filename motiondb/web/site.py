@@ -694,6 +694,7 @@ class _Site:
         self.row = lambda record: macros.motion_row(record, link, "")
         top = _Rendered(lambda m: self.row(self.records.record(m)))
         self.rows = {0: top, 1: _Rendered(lambda m: one_down(top[m]))}
+        self.todo: list[tuple[str, str, str, dict]] = []  # shared pages to make
 
     def page(self, relative: str, template: str, key: str | None, **context: object) -> None:
         """Render and write a page."""
@@ -705,18 +706,28 @@ class _Site:
 
     def shared(self, relative: str, template: str, **context: object) -> None:
         """A page keyed by its context (member ``motions``, ids, by their digests; their rows
-        and the tag links are functions of the records and the identity)."""
+        and the tag links are functions of the records and the identity), made by
+        :meth:`make_shared` unless it is kept."""
         key = digest(self.identity, template, relative, {
             name: [self.digests[m] for m in value] if name == "motions" else value
             for name, value in context.items()})
         if not self.writer.kept(key, relative):
+            self.todo.append((relative, template, key, context))
+
+    def make_shared(self) -> None:
+        """Make the shared pages not kept: the list rows of their motions first, from the
+        records made in id order, CHUNK at a time (a row is rendered once per build)."""
+        needed = sorted({m for *_, context in self.todo for m in context.get("motions", ())})
+        top = self.rows[0]
+        top.limit = max(top.limit, len(needed) + 1)
+        for start in range(0, len(needed), self.records.CHUNK):
+            for record in self.records.records(needed[start:start + self.records.CHUNK]):
+                top.put(record["motion_id"], self.row(record))
+        for relative, template, key, context in self.todo:
             if "motions" in context:
-                ids = context["motions"]
-                top = self.rows[0]  # the rows not held, from the records made at once
-                for record in self.records.records([m for m in ids if m not in top]):
-                    top.put(record["motion_id"], self.row(record))
-                context["motions"] = [{"motion_id": m} for m in ids]
+                context = {**context, "motions": [{"motion_id": m} for m in context["motions"]]}
             self.page(relative, template, key, **context)
+        self.todo.clear()
 
     def common(self, three_js: Path, static: Path) -> None:
         """The vendored three.js and the static files."""
@@ -889,3 +900,4 @@ class _Site:
                     motion_types=[n for n in motion_nodes if n["count"] and n["depth"] > 0],
                     fit_quality=sorted(catalog.table("fit_quality"),
                                        key=lambda r: r["category"]))
+        self.make_shared()

@@ -66,6 +66,7 @@ from motiondb.body.kinematics import Kinematics, build, marker_positions
 from motiondb.body.model import ROOT_RPY, MarkerSet, load_marker_sets, load_model, scale
 from motiondb.formats import c3d
 from motiondb.formats.mmm import read_mmm
+from motiondb.formats.opensim import to_trc
 from motiondb.formats.osim import to_osim
 from motiondb.recon.ik import IKOptions, Solver
 from motiondb.resources import PROJECT_ROOT, SHARED_DATA
@@ -492,31 +493,6 @@ def run_cross_motion(case: Case, repeats: int, height_scaled: Result) -> Result:
     return row
 
 
-def write_trc(path: Path, labels: Sequence[str], markers_m: np.ndarray, rate_hz: float) -> None:
-    """Write markers (n, m, 3; metres, NaN = missing) as an OpenSim .trc file in millimetres.
-
-    Missing markers are empty fields; every data row ends with a tab, as OpenSim writes them
-    (its reader drops a row's trailing empty field, which would lose a missing last marker).
-    """
-    n, m = markers_m.shape[:2]
-    lines = [
-        f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
-        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
-        "OrigDataStartFrame\tOrigNumFrames",
-        f"{rate_hz:g}\t{rate_hz:g}\t{n}\t{m}\tmm\t{rate_hz:g}\t1\t{n}",
-        "Frame#\tTime\t" + "\t\t\t".join(labels),
-        "\t\t" + "\t".join(f"{axis}{i + 1}" for i in range(m) for axis in "XYZ"),
-        "",
-    ]
-    millimetres = markers_m * 1e3
-    for k in range(n):
-        fields = [str(k + 1), f"{k / rate_hz:.6f}"]
-        for point in millimetres[k]:
-            fields += ["", "", ""] if not np.isfinite(point).all() else [f"{v:.4f}" for v in point]
-        lines.append("\t".join(fields) + "\t")
-    path.write_text("\n".join(lines) + "\n")
-
-
 def read_mot(path: Path) -> tuple[list[str], np.ndarray, bool]:
     """Column labels, data rows and ``inDegrees`` of an OpenSim .mot/.sto file."""
     lines = path.read_text().splitlines()
@@ -582,7 +558,8 @@ def run_opensim(
     seen = np.isfinite(markers).all(axis=2).any(axis=0)
     labels = [n for n, s in zip(kin.marker_names, seen, strict=True) if s]
     trc = workdir / "markers.trc"
-    write_trc(trc, labels, markers[:, seen], case.rate_hz)
+    frames = np.arange(len(markers)) / case.rate_hz
+    trc.write_text(to_trc(frames, labels, markers[:, seen], case.rate_hz, trc.name))
     tasks = opensim.IKTaskSet()
     for label in labels:
         task = opensim.IKMarkerTask()

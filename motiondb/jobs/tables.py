@@ -100,8 +100,8 @@ def write_parts(layout: Layout, batch: str, motion_ids: Sequence[str], record: P
         break
     for part in parts.values():
         part.close()
-    _keep_parts(layout, batch, {m: k for m, k in keys.items()
-                                if m not in {u["motion_id"] for u in unreadable}})
+    failed = {u["motion_id"] for u in unreadable}
+    _keep_parts(layout, batch, {m: k for m, k in keys.items() if m not in failed})
     write_atomic(record, json.dumps({"format": RECORD_FORMAT, "batch": batch,
                                      "motions": motion_ids,
                                      "unreadable": unreadable}, indent=1) + "\n")

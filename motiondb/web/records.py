@@ -207,8 +207,8 @@ class MotionRecords:
     def records(self, motion_ids: Iterable[str]) -> list[dict]:
         """The records of motions by id, in the order given."""
         positions = [self._position[m] for m in motion_ids]
-        made = dict(zip(sorted(set(positions)), self._make(sorted(set(positions))),
-                        strict=True))
+        distinct = sorted(set(positions))
+        made = dict(zip(distinct, self._make(distinct), strict=True))
         return [made[p] for p in positions]
 
     def record(self, motion_id: str) -> dict:
